@@ -1,0 +1,39 @@
+cmake_minimum_required(VERSION 3.25)
+project(ats_control VERSION 0.1.0 DESCRIPTION "Air bag test rig control and data" LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(ATS_BUILD_TESTS "Build the unit tests" ON)
+option(ATS_BUILD_BENCHMARKS "Build the Google Benchmark programs in tests/bench" ON)
+option(ATS_WERROR "Treat compiler warnings as errors" OFF)
+
+# Every target links this: the project's warning set (ARCHITECTURE.md §5.12).
+add_library(ats_warnings INTERFACE)
+target_compile_options(ats_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                                              -Wold-style-cast -Woverloaded-virtual)
+if(ATS_WERROR)
+  target_compile_options(ats_warnings INTERFACE -Werror)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(spdlog 1.10 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+
+# Where the shipped cases and parameter sets live, for tests and benchmarks.
+set(ATS_CONFIG_DIR "${CMAKE_CURRENT_SOURCE_DIR}/config")
+
+add_subdirectory(model)
+add_subdirectory(cli)
+
+if(ATS_BUILD_TESTS OR ATS_BUILD_BENCHMARKS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
