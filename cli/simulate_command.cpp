@@ -144,8 +144,8 @@ void runSimulate(const SimulateOptions& options) {
 Command addSimulateCommand(CLI::App& app) {
   auto options = std::make_shared<SimulateOptions>();
   std::string keys;
-  for (const auto& key : m::caseKeys()) {
-    keys += "  " + key + "\n";
+  for (const auto& line : m::caseKeyHelp()) {
+    keys += "  " + line + "\n";
   }
   CLI::App* sub = app.add_subcommand("simulate", "Run the lumped deployment model for one case");
   sub->footer("Case keys (SI, the unit in the name; pressures absolute unless 'gauge'):\n" + keys);

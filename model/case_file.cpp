@@ -388,12 +388,38 @@ void applyOverride(json& document, const std::string& assignment) {
   (*node)[path.back()] = value;
 }
 
-std::vector<std::string> caseKeys() {
-  std::vector<std::string> keys;
+std::vector<std::string> caseKeyHelp() {
+  std::vector<std::string> lines;
   for (const Field& f : schema()) {
-    keys.emplace_back(f.key);
+    std::string line = std::string(f.key) + "  ";
+    switch (f.kind) {
+      case Kind::Number:
+        line += rangeText(f);
+        break;
+      case Kind::Boolean:
+        line += "true|false";
+        break;
+      case Kind::Text:
+        line += "text";
+        break;
+    }
+    switch (f.needed) {
+      case Needed::Always:
+        line += ", required";
+        break;
+      case Needed::ForReservoir:
+        line += ", required for a reservoir source";
+        break;
+      case Needed::ForInflator:
+        line += ", required for an inflator source";
+        break;
+      case Needed::Optional:
+        line += std::string(", default ") + f.defaultValue;
+        break;
+    }
+    lines.push_back(line);
   }
-  return keys;
+  return lines;
 }
 
 Case parseCase(json document, const std::string& baseDirectory,

@@ -23,7 +23,8 @@ Case parseCase(nlohmann::json document, const std::string& baseDirectory,
 /// One `--set KEY=VALUE` applied to a case document (the key must be a case key).
 void applyOverride(nlohmann::json& document, const std::string& assignment);
 
-/// Every dotted key the case format knows, in schema order.
-std::vector<std::string> caseKeys();
+/// One line per key of the case format, in schema order: the dotted key, its allowed values or
+/// range with the unit, and whether it is required or its default. For `--help`.
+std::vector<std::string> caseKeyHelp();
 
 }  // namespace ats::model

@@ -1,0 +1,8 @@
+find_package(benchmark REQUIRED)
+
+# Google Benchmark programs for the hot paths; built by default, run by hand (not by CI):
+#   ./build/tests/bench/model_bench
+add_executable(model_bench model_bench.cpp)
+target_include_directories(model_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(model_bench PRIVATE ATS_CONFIG_DIR="${ATS_CONFIG_DIR}")
+target_link_libraries(model_bench PRIVATE ats_model benchmark::benchmark ats_warnings)

@@ -1,0 +1,445 @@
+// The `ats` command line against its contract (CLI.md): runs the real binary, captures stdout,
+// stderr and the exit code, and checks the documented keys, columns, values and exit codes.
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/support/cases.h"
+#include "tests/support/tolerance.h"
+
+namespace {
+
+using ats::test::configPath;
+using ats::test::isNear;
+using nlohmann::json;
+
+namespace fs = std::filesystem;
+
+constexpr int kExitBadInput = 2;
+
+// Unit definitions: 1 lbf = 0.45359237 kg × 9.80665 m/s², 1 in = 0.0254 m, 1 ft = 0.3048 m.
+constexpr double kPsi = 0.45359237 * 9.80665 / (0.0254 * 0.0254);
+
+struct Outcome {
+  int exitCode = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string readFile(const fs::path& path) {
+  std::ifstream in(path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+json readJson(const fs::path& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << "cannot open " << path;
+  return json::parse(in);
+}
+
+/// Single-quotes a word for /bin/sh.
+std::string quote(const std::string& word) {
+  std::string quoted = "'";
+  for (char c : word) {
+    quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  }
+  return quoted + "'";
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / ("ats_cli_test_" + std::string(info->name()) + "_" +
+                                        std::to_string(reinterpret_cast<std::uintptr_t>(this)));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ignored;
+    fs::remove_all(dir_, ignored);
+  }
+
+  /// Runs `ats` with these arguments; stdout and stderr go to files in the test's directory.
+  Outcome ats(const std::vector<std::string>& args) const {
+    const fs::path out = dir_ / "stdout.txt";
+    const fs::path err = dir_ / "stderr.txt";
+    std::string command = quote(ATS_CLI);
+    for (const auto& arg : args) {
+      command += " " + quote(arg);
+    }
+    command += " </dev/null >" + quote(out.string()) + " 2>" + quote(err.string());
+    const int status = std::system(command.c_str());
+    Outcome run;
+    run.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    run.out = readFile(out);
+    run.err = readFile(err);
+    return run;
+  }
+
+  /// Parses stdout as one JSON object (a failure, and an empty object, if it is not one).
+  static json parseStdout(const Outcome& run) {
+    try {
+      json doc = json::parse(run.out);
+      EXPECT_TRUE(doc.is_object()) << run.out;
+      return doc;
+    } catch (const json::exception& e) {
+      ADD_FAILURE() << "stdout is not JSON (" << e.what() << "):\n" << run.out << "\n" << run.err;
+      return json::object();
+    }
+  }
+
+  /// The calibrated ATS case with its bag file spliced in, so it can be written anywhere.
+  static json calibratedCase() {
+    json doc = readJson(configPath("bag_a_ats.case.json"));
+    doc["bag"] = readJson(configPath("bags/bag_a.bag.json"));
+    return doc;
+  }
+
+  std::string writeCase(const std::string& name, const json& doc) const {
+    const fs::path path = dir_ / name;
+    std::ofstream(path) << doc.dump(2);
+    return path.string();
+  }
+
+  fs::path dir_;
+};
+
+/// The project version as the top-level CMakeLists.txt declares it.
+std::string projectVersion() {
+  const std::string cmake = readFile(fs::path(configPath("")) / ".." / "CMakeLists.txt");
+  std::smatch match;
+  const std::regex pattern(R"(project\s*\(\s*\w+\s+VERSION\s+([0-9][0-9.]*))");
+  EXPECT_TRUE(std::regex_search(cmake, match, pattern)) << "no VERSION in CMakeLists.txt";
+  return match.size() > 1 ? match[1].str() : std::string("?");
+}
+
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream stream(line);
+  std::string cell;
+  while (std::getline(stream, cell, ',')) {
+    cells.push_back(cell);
+  }
+  if (!line.empty() && line.back() == ',') {
+    cells.emplace_back();
+  }
+  return cells;
+}
+
+// --- help and version ----------------------------------------------------------------------------
+
+TEST_F(Cli, HelpListsTheSubcommands) {
+  const Outcome run = ats({"--help"});
+  EXPECT_EQ(run.exitCode, 0) << run.err;
+  for (const char* word : {"simulate", "tank", "calibrate-x0"}) {
+    EXPECT_NE(run.out.find(word), std::string::npos) << word << " missing from:\n" << run.out;
+  }
+  EXPECT_NE(run.out.find("sage"), std::string::npos) << run.out;  // "Usage" / "usage"
+}
+
+TEST_F(Cli, VersionPrintsTheProjectVersion) {
+  const Outcome run = ats({"--version"});
+  EXPECT_EQ(run.exitCode, 0) << run.err;
+  EXPECT_NE(run.out.find("ats " + projectVersion()), std::string::npos) << run.out;
+}
+
+TEST_F(Cli, EverySubcommandHasHelp) {
+  for (const char* sub : {"simulate", "tank", "calibrate-x0"}) {
+    SCOPED_TRACE(sub);
+    const Outcome run = ats({sub, "--help"});
+    EXPECT_EQ(run.exitCode, 0) << run.err;
+    EXPECT_NE(run.out.find(sub), std::string::npos) << run.out;
+  }
+  // simulate's help lists the case keys scripts rely on.
+  const Outcome run = ats({"simulate", "--help"});
+  for (const char* key : {"reservoir.pressure_gauge_Pa", "bag.leak_area_m2", "sim.t_end_s"}) {
+    EXPECT_NE(run.out.find(key), std::string::npos) << key;
+  }
+}
+
+// --- bad usage -----------------------------------------------------------------------------------
+
+TEST_F(Cli, UnknownSubcommandIsBadUsage) {
+  const Outcome run = ats({"frobnicate"});
+  EXPECT_EQ(run.exitCode, kExitBadInput);
+  EXPECT_FALSE(run.err.empty());
+}
+
+TEST_F(Cli, NoSubcommandIsBadUsage) {
+  EXPECT_EQ(ats({}).exitCode, kExitBadInput);
+}
+
+TEST_F(Cli, UnknownOptionIsBadUsage) {
+  const Outcome run = ats({"simulate", configPath("bag_a_ats.case.json"), "--frobnicate"});
+  EXPECT_EQ(run.exitCode, kExitBadInput);
+  EXPECT_FALSE(run.err.empty());
+  EXPECT_EQ(ats({"--frobnicate", "simulate", configPath("bag_a_ats.case.json")}).exitCode,
+            kExitBadInput);
+}
+
+TEST_F(Cli, NonexistentCaseFileIsBadInput) {
+  const std::string path = (dir_ / "no_such.case.json").string();
+  const Outcome run = ats({"simulate", path, "--json"});
+  EXPECT_EQ(run.exitCode, kExitBadInput);
+  EXPECT_NE(run.err.find("no_such.case.json"), std::string::npos) << run.err;
+  EXPECT_TRUE(run.out.empty()) << run.out;
+}
+
+// --- simulate ------------------------------------------------------------------------------------
+
+TEST_F(Cli, SimulateJsonHasEveryDocumentedKeyAndClosesTheEnergyBudget) {
+  const Outcome run = ats({"simulate", configPath("bag_a_ats.case.json"), "--json"});
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const json doc = parseStdout(run);
+  for (const char* key :
+       {"peak_target_velocity_m_s", "time_of_peak_target_velocity_s", "peak_bag_pressure_gauge_Pa",
+        "time_of_peak_bag_pressure_s", "wall_time_s"}) {
+    ASSERT_TRUE(doc.contains(key)) << key;
+    EXPECT_TRUE(doc[key].is_number()) << key << ": " << doc[key];
+  }
+  ASSERT_TRUE(doc.contains("steps"));
+  EXPECT_TRUE(doc["steps"].is_number_integer()) << doc["steps"];
+  EXPECT_GT(doc["steps"].get<long>(), 0);
+  EXPECT_GE(doc["wall_time_s"].get<double>(), 0.0);
+
+  ASSERT_TRUE(doc.contains("energy_J"));
+  const json& energy = doc["energy_J"];
+  ASSERT_TRUE(energy.is_object());
+  for (const char* key : {"released", "bag_internal", "bag_expansion", "vent", "target_kinetic",
+                          "closure_relative_error"}) {
+    ASSERT_TRUE(energy.contains(key)) << key;
+    EXPECT_TRUE(energy[key].is_number()) << key << ": " << energy[key];
+  }
+
+  // MODEL.md §8: released = bag_internal + bag_expansion + vent + target_kinetic (+ spine kinetic
+  // and thorax damping, both absent from this case), closed to the reported relative error.
+  const double released = energy["released"].get<double>();
+  double sum = energy["bag_internal"].get<double>() + energy["bag_expansion"].get<double>() +
+               energy["vent"].get<double>() + energy["target_kinetic"].get<double>();
+  sum += energy.value("spine_kinetic", 0.0) + energy.value("thorax_damping", 0.0);
+  const double closure = energy["closure_relative_error"].get<double>();
+  EXPECT_GT(released, 0.0);
+  EXPECT_GE(closure, 0.0);
+  EXPECT_LT(closure, 1e-4);  // MODEL.md §9: closure < 1e-4 of E_rel
+  EXPECT_LE(std::fabs(released - sum), closure * released * (1.0 + 1e-6) + 1e-9 * released)
+      << "released " << released << ", sum of the terms " << sum;
+  EXPECT_GT(energy["target_kinetic"].get<double>(), 0.0);
+  EXPECT_GT(energy["vent"].get<double>(), 0.0);  // the bag leaks (leak_area_m2 > 0)
+
+  // The peaks lie inside the simulated interval.
+  const double tEnd = readJson(configPath("bag_a_ats.case.json"))["sim"]["t_end_s"].get<double>();
+  for (const char* key : {"time_of_peak_target_velocity_s", "time_of_peak_bag_pressure_s"}) {
+    EXPECT_GT(doc[key].get<double>(), 0.0) << key;
+    EXPECT_LE(doc[key].get<double>(), tEnd) << key;
+  }
+  EXPECT_GT(doc["peak_bag_pressure_gauge_Pa"].get<double>(), 0.0);
+  // The calibrated case reaches the paper's model peak velocity, 22 ft/s × 1.05 (MODEL.md §5).
+  EXPECT_TRUE(isNear(doc["peak_target_velocity_m_s"].get<double>(), 22.0 * 1.05 * 0.3048, 0.01));
+}
+
+TEST_F(Cli, SimulateOutWritesTheDocumentedColumnsAtTheOutputRate) {
+  const std::string csv = (dir_ / "series.csv").string();
+  const Outcome run = ats({"simulate", configPath("bag_a_ats.case.json"), "--out", csv});
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  std::ifstream in(csv);
+  ASSERT_TRUE(in.good()) << csv << " not written";
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  const std::vector<std::string> header = splitCsv(line);
+  const char* required[] = {"t_s",           "p_reservoir_Pa", "p_bag_Pa",
+                            "volume_bag_m3", "area_bag_m2",    "area_contact_m2",
+                            "x_target_m",    "v_target_m_s",   "a_target_m_s2"};
+  auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  for (const char* name : required) {
+    EXPECT_LT(column(name), header.size()) << name << " missing from: " << line;
+  }
+  ASSERT_EQ(column("t_s"), 0u);
+
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line)) {
+    if (!line.empty()) {
+      rows.push_back(splitCsv(line));
+    }
+  }
+  const json caseDoc = readJson(configPath("bag_a_ats.case.json"));
+  const double tEnd = caseDoc["sim"]["t_end_s"].get<double>();
+  const double rate = caseDoc["sim"]["output_rate_Hz"].get<double>();
+  EXPECT_EQ(rows.size(), static_cast<std::size_t>(std::lround(tEnd * rate)) + 1);
+  ASSERT_FALSE(rows.empty());
+  for (const auto& row : rows) {
+    ASSERT_EQ(row.size(), header.size());
+  }
+  EXPECT_EQ(std::stod(rows.front()[0]), 0.0);
+  EXPECT_TRUE(isNear(std::stod(rows.back()[0]), tEnd, 1e-9));
+  EXPECT_TRUE(isNear(std::stod(rows[1][0]), 1.0 / rate, 1e-9));
+  // Pressures are absolute: the reservoir starts at P_A + the gauge setpoint (45 psig).
+  const double ambient = caseDoc["gas"]["ambient_pressure_Pa"].get<double>();
+  EXPECT_TRUE(
+      isNear(std::stod(rows.front()[column("p_reservoir_Pa")]), ambient + 45.0 * kPsi, 1e-6));
+  EXPECT_TRUE(isNear(std::stod(rows.front()[column("p_bag_Pa")]), ambient, 1e-6));
+}
+
+TEST_F(Cli, SimulateSetOverrideIsValidated) {
+  const Outcome unknown = ats({"simulate", configPath("bag_a_ats.case.json"), "--set",
+                               "reservoir.presure_gauge_Pa=3e5", "--json"});
+  EXPECT_EQ(unknown.exitCode, kExitBadInput);
+  EXPECT_NE(unknown.err.find("reservoir.presure_gauge_Pa"), std::string::npos) << unknown.err;
+
+  const Outcome malformed =
+      ats({"simulate", configPath("bag_a_ats.case.json"), "--set", "sim.t_end_s", "--json"});
+  EXPECT_EQ(malformed.exitCode, kExitBadInput);
+
+  const Outcome negative = ats(
+      {"simulate", configPath("bag_a_ats.case.json"), "--set", "bag.leak_area_m2=-1", "--json"});
+  EXPECT_EQ(negative.exitCode, kExitBadInput);
+  EXPECT_NE(negative.err.find("bag.leak_area_m2"), std::string::npos) << negative.err;
+}
+
+TEST_F(Cli, SimulateSetOverrideChangesTheRun) {
+  const std::string csv = (dir_ / "short.csv").string();
+  const Outcome run =
+      ats({"simulate", configPath("bag_a_ats.case.json"), "--set", "sim.t_end_s=0.01", "--set",
+           "sim.output_rate_Hz=1000", "--out", csv, "--json"});
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const json doc = parseStdout(run);
+  EXPECT_LE(doc.value("time_of_peak_bag_pressure_s", 1.0), 0.01);
+  std::ifstream in(csv);
+  std::string line;
+  std::size_t lines = 0;
+  while (std::getline(in, line)) {
+    lines += line.empty() ? 0 : 1;
+  }
+  EXPECT_EQ(lines, 1u + 11u);  // header + 0.01 s × 1000 Hz + 1
+}
+
+struct BadCase {
+  const char* name;
+  const char* key;  // the dotted key the message must name
+  void (*mutate)(json&);
+};
+
+TEST_F(Cli, BadCaseFilesAreBadInputNamingTheKey) {
+  const BadCase cases[] = {
+      {"missing_key", "reservoir.orifice_diameter_m",
+       [](json& d) { d["reservoir"].erase("orifice_diameter_m"); }},
+      {"unknown_key", "reservoir.volume_m", [](json& d) { d["reservoir"]["volume_m"] = 0.0362; }},
+      {"negative_area", "bag.leak_area_m2", [](json& d) { d["bag"]["leak_area_m2"] = -0.001; }},
+      {"x0_zero", "bag.x0_m", [](json& d) { d["bag"]["x0_m"] = 0.0; }},
+      {"x0_beyond_travel", "bag.x0_m",
+       [](json& d) { d["bag"]["x0_m"] = d["bag"]["travel_m"].get<double>() + 0.01; }},
+      {"non_numeric", "target.mass_kg", [](json& d) { d["target"]["mass_kg"] = "heavy"; }},
+      {"unknown_fabric_key", "bag.fabric.thickness",
+       [](json& d) { d["bag"]["fabric"]["thickness"] = 3.3e-4; }},
+  };
+  // The unmodified inlined case is valid, so each failure below is caused by its mutation.
+  const Outcome good = ats({"simulate", writeCase("good.case.json", calibratedCase()), "--set",
+                            "sim.t_end_s=0.001", "--json"});
+  ASSERT_EQ(good.exitCode, 0) << good.err;
+  for (const BadCase& bad : cases) {
+    SCOPED_TRACE(bad.name);
+    json doc = calibratedCase();
+    bad.mutate(doc);
+    const std::string path = writeCase(std::string(bad.name) + ".case.json", doc);
+    const Outcome run = ats({"simulate", path, "--json"});
+    EXPECT_EQ(run.exitCode, kExitBadInput) << run.err;
+    EXPECT_NE(run.err.find(bad.key), std::string::npos) << run.err;
+    EXPECT_TRUE(run.out.empty()) << run.out;
+  }
+}
+
+TEST_F(Cli, CaseFileThatIsNotJsonIsBadInput) {
+  const fs::path path = dir_ / "broken.case.json";
+  std::ofstream(path) << "{ \"source\": \"reservoir\", ";
+  const Outcome run = ats({"simulate", path.string()});
+  EXPECT_EQ(run.exitCode, kExitBadInput);
+  EXPECT_NE(run.err.find("broken.case.json"), std::string::npos) << run.err;
+}
+
+// --- tank ----------------------------------------------------------------------------------------
+
+TEST_F(Cli, TankOnTheShippedCurveGivesTheEnergyAndTheEquivalentPressure) {
+  const Outcome run = ats(
+      {"tank", configPath("tank/bag_a_synthetic.tank.csv"), "--tank-volume-m3", "0.06", "--json"});
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const json doc = parseStdout(run);
+  ASSERT_TRUE(doc.contains("inflator_energy_J"));
+  ASSERT_TRUE(doc.contains("equivalent_reservoir_pressure_psig"));
+  const double energy = doc["inflator_energy_J"].get<double>();
+  const double psig = doc["equivalent_reservoir_pressure_psig"].get<double>();
+  EXPECT_GE(energy, 31.1e3);
+  EXPECT_LE(energy, 31.2e3);
+  EXPECT_TRUE(isNear(psig, 49.7, 0.002));
+
+  // From the formulas: the curve peaks at its last sample, 100 ms, of
+  // 30 psi [1 − (1+u) e^(−u)], u = t/9 ms; E_i = ΔP V_T/(γ−1) (Eq 2), P_R = E_i (γ−1)/V_R (Eq 7)
+  // with γ = 3.51/2.51 (Table 1) and V_R = 36.2 L (Table 3, the default).
+  const double u = 100.0 / 9.0;
+  const double peakRise = 30.0 * kPsi * (1.0 - (1.0 + u) * std::exp(-u));
+  const double gamma = 3.51 / 2.51;
+  const double expectedEnergy = peakRise * 0.06 / (gamma - 1.0);
+  EXPECT_TRUE(isNear(energy, expectedEnergy, 1e-6));
+  EXPECT_TRUE(isNear(psig, expectedEnergy * (gamma - 1.0) / 0.0362 / kPsi, 1e-6));
+}
+
+TEST_F(Cli, TankReservoirVolumeAndMassLossOptionsApply) {
+  const Outcome run =
+      ats({"tank", configPath("tank/bag_a_synthetic.tank.csv"), "--tank-volume-m3", "0.06",
+           "--reservoir-volume-m3", "0.06", "--mass-loss-kg", "0.04", "--json"});
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const json doc = parseStdout(run);
+  const double u = 100.0 / 9.0;
+  const double peakRise = 30.0 * kPsi * (1.0 - (1.0 + u) * std::exp(-u));
+  // V_R = V_T: the equivalent reservoir pressure is the tank rise itself (Eq 7 with Eq 2).
+  EXPECT_TRUE(isNear(doc.value("equivalent_reservoir_pressure_psig", 0.0), peakRise / kPsi, 1e-6));
+  // Eq 5: T_i = E_i / (c_p M_i), c_p = 3.51 × 287.5 J/(kg K).
+  const double energy = doc.value("inflator_energy_J", 0.0);
+  EXPECT_TRUE(
+      isNear(doc.value("inflator_temperature_K", 0.0), energy / (3.51 * 287.5 * 0.04), 1e-9));
+}
+
+TEST_F(Cli, TankWithoutTankVolumeIsBadUsage) {
+  const Outcome run = ats({"tank", configPath("tank/bag_a_synthetic.tank.csv"), "--json"});
+  EXPECT_EQ(run.exitCode, kExitBadInput);
+  EXPECT_NE(run.err.find("tank-volume-m3"), std::string::npos) << run.err;
+}
+
+TEST_F(Cli, TankWithABadCsvIsBadInputNamingTheLine) {
+  const fs::path path = dir_ / "bad.tank.csv";
+  std::ofstream(path) << "t_ms,rise_psi\n0,0\n1,x\n";
+  const Outcome run = ats({"tank", path.string(), "--tank-volume-m3", "0.06"});
+  EXPECT_EQ(run.exitCode, kExitBadInput);
+  EXPECT_NE(run.err.find(path.string() + ":3"), std::string::npos) << run.err;
+  EXPECT_EQ(ats({"tank", (dir_ / "absent.csv").string(), "--tank-volume-m3", "0.06"}).exitCode,
+            kExitBadInput);
+}
+
+// --- calibrate-x0 --------------------------------------------------------------------------------
+
+TEST_F(Cli, CalibrateX0ReproducesTheShippedBagValue) {
+  const double shipped = readJson(configPath("bags/bag_a.bag.json"))["x0_m"].get<double>();
+  const Outcome run = ats({"calibrate-x0", configPath("bag_a_ats.case.json"), "--json"});
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const json doc = parseStdout(run);
+  ASSERT_TRUE(doc.contains("x0_m"));
+  ASSERT_TRUE(doc["x0_m"].is_number());
+  EXPECT_TRUE(isNear(doc["x0_m"].get<double>(), shipped, 0.0, 1e-4));
+}
+
+}  // namespace
