@@ -163,9 +163,9 @@ TEST(CaseFile, EveryCaseKeyOfTheCliContractIsInTheSchema) {
         "reservoir.orifice_diameter_m", "bag.leak_area_m2", "target.mass_kg", "target.standoff_m",
         "inflator.temperature_K", "sim.t_end_s"}) {
     const std::string entry = std::string(key) + "  ";
-    EXPECT_TRUE(std::any_of(help.begin(), help.end(),
-                            [&](const std::string& line) { return line.rfind(entry, 0) == 0; }))
-        << key;
+    EXPECT_TRUE(std::any_of(help.begin(), help.end(), [&](const std::string& line) {
+      return line.rfind(entry, 0) == 0;
+    })) << key;
   }
 }
 
