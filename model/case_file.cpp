@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include "error.h"
+#include "geometry.h"
+#include "log.h"
 
 namespace ats::model {
 namespace {
@@ -306,6 +308,13 @@ void checkConsistency(const Case& c) {
                      "theta * bag.deployed_volume_m3 must exceed bag.initial_volume_m3, allowed " +
                          formatNumber(bag.initialVolumeM3 / bag.deployedVolumeM3) + " < value < 1");
   }
+  if (!(BagGeometry(bag).maxVolume(bag.x0M) > bag.initialVolumeM3)) {
+    throw InputError(
+        "bag.a0_over_a",
+        formatNumber(bag.a0OverA) +
+            " makes V_max(x0) smaller than the folded bag "
+            "(bag.initial_volume_m3): the bag could not grow against the target; raise it");
+  }
   if (!(bag.x0M < bag.travelM)) {
     throw InputError("bag.x0_m", formatNumber(bag.x0M) +
                                      " m is outside its range: allowed 0 < "
@@ -317,6 +326,12 @@ void checkConsistency(const Case& c) {
                                               " m is beyond the bag's reach: allowed 0 "
                                               "<= value < bag.travel_m (" +
                                               formatNumber(bag.travelM) + " m)");
+  }
+  if (bag.dischargeChoked != bag.dischargeUnchoked) {
+    log::get("model")->warn(
+        "bag.discharge_coefficient_choked ({}) differs from ..._unchoked ({}): the flux jumps at "
+        "the choke point (MODEL.md §9); the integrator copes, but check this is intended",
+        bag.dischargeChoked, bag.dischargeUnchoked);
   }
   if (c.target.thoraxDampingKgPerS > 0.0 && c.target.spineMassKg <= 0.0) {
     throw InputError("target.thorax_damping_kg_s",

@@ -161,10 +161,10 @@ Evaluation DeploymentModel::evaluate(double tS, const State& y) const {
     engagement = std::clamp(
         (volume - touchVolume) / (kContactRampVolumeFraction * bag.deployedVolumeM3), 0.0, 1.0);
   }
-  if (dp > 0.0) {
-    e.contactAreaM2 =
-        engagement * geometry_.contactAreaLimit(x, e.areaM2) * std::min(1.0, dp / kContactRampPa);
-  }
+  // Contact needs the bag above ambient (MODEL.md §5), ramped in over 0 < Δp < 500 Pa; the
+  // jet force shares the same contact (§7), so a bag below ambient neither pushes nor blows.
+  engagement *= std::clamp(dp / kContactRampPa, 0.0, 1.0);
+  e.contactAreaM2 = engagement * geometry_.contactAreaLimit(x, e.areaM2);
   const double freeArea = e.areaM2 - e.contactAreaM2;
 
   // Flows: source (Eqs 26–36) and leak (Eq 25), each reversing with the pressure difference.

@@ -37,9 +37,10 @@ class DormandPrince45 {
   /// Integrates y' = system.derivative(t, y) from t0 to tEnd. After each accepted step,
   /// `system.afterStep(y)` returns y with its discrete states updated (a ratchet, for example:
   /// kept out of the ODE because a switch at rounding level in every stage would make each step
-  /// fail). Calls `observer.sample(t, y)` at t0 + k·interval for every k with t ≤ tEnd (within
-  /// rounding) and `observer.step(t, y)` after each accepted step.
-  /// Throws ats::Error when the step size collapses or maxSteps is exceeded.
+  /// fail); the update must leave the derivative at that point unchanged, so FSAL still holds.
+  /// Calls `observer.sample(t, y)` at t0 + k·interval for every k with t ≤ tEnd (within rounding)
+  /// and `observer.step(t, y)` after each accepted step. Throws ats::Error when the step size
+  /// collapses or maxSteps is exceeded.
   template <class System, class Observer>
   static IntegrationStats integrate(const System& system, double t0, Vector y, double tEnd,
                                     double interval, const Vector& scale,
@@ -58,6 +59,7 @@ class DormandPrince45 {
 
     double h = std::min(options.initialStepS, tEnd - t0);
     double previousError = 1e-4;
+    bool justRejected = false;
     Vector k2, k3, k4, k5, k6, k7, yNew, yStage, errorEstimate;
     while (t < tEnd) {
       if (stats.steps >= options.maxSteps) {
@@ -89,12 +91,14 @@ class DormandPrince45 {
       const double error = std::sqrt((errorEstimate.array() / tolerance.array()).square().mean());
       if (!std::isfinite(error) || !yNew.allFinite() || !k7.allFinite()) {
         ++stats.rejectedSteps;
+        justRejected = true;
         h *= 0.25;
         checkStep(h, t);
         continue;
       }
       if (error > 1.0) {
         ++stats.rejectedSteps;
+        justRejected = true;
         h *= std::max(0.2, 0.9 * std::pow(error, -0.2));
         checkStep(h, t);
         continue;
@@ -111,15 +115,16 @@ class DormandPrince45 {
       ++stats.steps;
       t = tNew;
       y = system.afterStep(yNew);
-      k1 = y == yNew ? k7 : rhs(t, y);  // FSAL unless a discrete state changed
-      stats.rhsEvaluations += y == yNew ? 0 : 1;
+      k1 = k7;  // FSAL
       observer.step(t, y);
 
-      // PI controller (Hairer's β = 0.04), growth limited to [0.2, 5].
+      // PI controller (Hairer's DOPRI5, β = 0.04): h ← h · 0.9 err^(−0.2+0.75β) err_prev^β,
+      // limited to [0.2, 5], and no growth right after a rejected step.
       const double factor =
-          0.9 * std::pow(error, -0.2 + 0.75 * kBeta) * std::pow(previousError, -kBeta);
+          0.9 * std::pow(error, -0.2 + 0.75 * kBeta) * std::pow(previousError, kBeta);
       previousError = std::max(error, 1e-4);
-      h = std::min(options.maxStepS, h * std::clamp(factor, 0.2, 5.0));
+      h = std::min(options.maxStepS, h * std::clamp(factor, 0.2, justRejected ? 1.0 : 5.0));
+      justRejected = false;
     }
     return stats;
   }

@@ -15,6 +15,7 @@
 #include "model/error.h"
 #include "model/parameters.h"
 #include "tests/support/cases.h"
+#include "tests/support/log_guard.h"
 #include "tests/support/tolerance.h"
 
 namespace ats::model {
@@ -378,6 +379,31 @@ TEST(CaseFile, ThoraxDampingWithoutSpineIsRejected) {
   const Case c = parse(doc);
   EXPECT_EQ(c.target.thoraxDampingKgPerS, 500.0);
   EXPECT_EQ(c.target.spineMassKg, 5.0);
+}
+
+// a₀ < about −0.88 a puts V_max(x₀) below the folded bag: the bag could not grow against the
+// target, and dV_max/dx (hence A_c) would be negative.
+TEST(CaseFile, A0ThatShrinksTheBagBelowItsFoldedVolumeIsRejected) {
+  json doc = inlinedAtsDocument();
+  doc["bag"]["a0_over_a"] = -0.95;
+  EXPECT_EQ(parseError(doc).field(), "bag.a0_over_a");
+  doc["bag"]["a0_over_a"] = -0.5;
+  EXPECT_EQ(parse(doc).bag.a0OverA, -0.5);
+}
+
+// Different choked and unchoked coefficients are legal but make the flux jump (MODEL.md §9):
+// the user is warned, once.
+TEST(CaseFile, DifferentDischargeCoefficientsAreWarnedAbout) {
+  const ats::test::ExpectedWarnings expected;
+  const Case c = shippedCase("bag_a_ats.case.json", {"bag.discharge_coefficient_unchoked=0.6"});
+  EXPECT_EQ(c.bag.dischargeUnchoked, 0.6);
+  EXPECT_EQ(expected.count(), 1);
+}
+
+TEST(CaseFile, EqualDischargeCoefficientsRaiseNoWarning) {
+  const ats::test::ExpectedWarnings expected;
+  shippedCase("bag_a_ats.case.json");
+  EXPECT_EQ(expected.count(), 0);
 }
 
 TEST(CaseFile, OutOfRangeValueNamesTheKeyAndTheAllowedRange) {

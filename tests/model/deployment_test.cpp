@@ -139,8 +139,10 @@ TEST(Deployment, TargetIsNeverPulledAndContactEndsAtTheBagsReach) {
     const SimulationResult r = simulate(c);
     for (const Sample& s : r.series) {
       EXPECT_GE(s.targetAccelerationMS2, 0.0) << name << " t=" << s.tS;
-      if (s.bagPressurePa <= c.gas.ambientPressurePa) {
+      if (s.bagPressurePa <= c.gas.ambientPressurePa) {  // no contact, so no push at all
         EXPECT_EQ(s.contactAreaM2, 0.0) << name << " t=" << s.tS;
+        EXPECT_EQ(s.impingementForceN, 0.0) << name << " t=" << s.tS;
+        EXPECT_EQ(s.targetAccelerationMS2, 0.0) << name << " t=" << s.tS;
       }
       if (s.targetPositionM >= c.bag.travelM) {
         EXPECT_EQ(s.contactAreaM2, 0.0) << name << " t=" << s.tS;
