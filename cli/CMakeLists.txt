@@ -3,6 +3,7 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.h 
 add_executable(ats
   main.cpp
   calibrate_command.cpp
+  output_file.cpp
   simulate_command.cpp
   tank_command.cpp
   table.cpp

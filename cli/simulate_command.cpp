@@ -1,14 +1,13 @@
 // `ats simulate CASE [--set KEY=VALUE]... [--out FILE.csv] [--json]` (CLI.md).
 #include <cmath>
 #include <fstream>
-#include <iomanip>
 #include <iostream>
-#include <limits>
 #include <memory>
 
 #include <nlohmann/json.hpp>
 
 #include "cli/command.h"
+#include "cli/output_file.h"
 #include "cli/table.h"
 #include "model/case_file.h"
 #include "model/error.h"
@@ -55,15 +54,11 @@ json summaryJson(const m::Case& c, const m::Summary& s) {
 }
 
 void writeCsv(const std::string& path, const m::Case& c, const std::vector<m::Sample>& series) {
-  std::ofstream out(path);
-  if (!out) {
-    throw Error("cannot write " + path, "check that the folder exists and is writable");
-  }
+  std::ofstream out = openOutputFile(path);
   const bool reservoir = c.source == m::Source::Reservoir;
   out << "t_s,p_reservoir_Pa,p_bag_Pa,volume_bag_m3,area_bag_m2,area_contact_m2,x_target_m,"
          "v_target_m_s,a_target_m_s2,T_bag_K,mdot_in_kg_s,mdot_leak_kg_s,F_impingement_N,"
          "E_released_J,E_bag_internal_J,E_bag_expansion_J,E_vent_J,E_target_kinetic_J\n";
-  out << std::setprecision(std::numeric_limits<double>::max_digits10);
   for (const m::Sample& s : series) {
     out << s.tS << ',';
     if (reservoir) {
@@ -76,9 +71,7 @@ void writeCsv(const std::string& path, const m::Case& c, const std::vector<m::Sa
         << s.energy.bagInternal << ',' << s.energy.bagExpansion << ',' << s.energy.vent << ','
         << s.energy.targetKinetic << '\n';
   }
-  if (!out.flush()) {
-    throw Error("writing " + path + " failed", "check the free disk space");
-  }
+  finishOutputFile(out, path);
 }
 
 std::string percentOf(double part, double whole) {

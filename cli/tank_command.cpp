@@ -1,14 +1,13 @@
 // `ats tank TANK.csv --tank-volume-m3 V [--mass-loss-kg M] [--reservoir-volume-m3 VR] [--json]`
 // (CLI.md): the inflator tank-test analysis of paper Eqs 1–7.
 #include <fstream>
-#include <iomanip>
 #include <iostream>
-#include <limits>
 #include <memory>
 
 #include <nlohmann/json.hpp>
 
 #include "cli/command.h"
+#include "cli/output_file.h"
 #include "cli/table.h"
 #include "model/error.h"
 #include "model/tank_test.h"
@@ -28,19 +27,13 @@ struct TankOptions {
 };
 
 void writeCurve(const std::string& path, const m::TankTestResult& r) {
-  std::ofstream out(path);
-  if (!out) {
-    throw Error("cannot write " + path, "check that the folder exists and is writable");
-  }
+  std::ofstream out = openOutputFile(path);
   out << "t_s,tank_rise_gauge_Pa,inflator_energy_J,inflator_mass_flow_kg_s,tank_temperature_K\n";
-  out << std::setprecision(std::numeric_limits<double>::max_digits10);
   for (const auto& p : r.curve) {
     out << p.tS << ',' << p.riseGaugePa << ',' << p.energyJ << ',' << p.massFlowKgS << ','
         << p.tankTemperatureK << '\n';
   }
-  if (!out.flush()) {
-    throw Error("writing " + path + " failed", "check the free disk space");
-  }
+  finishOutputFile(out, path);
 }
 
 nlohmann::json resultJson(const m::TankTestResult& r) {

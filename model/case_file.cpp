@@ -213,17 +213,16 @@ void rejectUnknownKeys(const json& node, const std::string& path) {
   }
 }
 
+// `reservoir.volume_m3` as the JSON pointer `/reservoir/volume_m3`.
+json::json_pointer pointerTo(const std::string& key) {
+  std::string path = "/" + key;
+  std::replace(path.begin(), path.end(), '.', '/');
+  return json::json_pointer(path);
+}
+
 const json* lookup(const json& document, const std::string& key) {
-  const json* node = &document;
-  std::stringstream parts(key);
-  std::string part;
-  while (std::getline(parts, part, '.')) {
-    if (!node->is_object() || !node->contains(part)) {
-      return nullptr;
-    }
-    node = &(*node)[part];
-  }
-  return node;
+  const json::json_pointer pointer = pointerTo(key);
+  return document.contains(pointer) ? &document.at(pointer) : nullptr;
 }
 
 std::string formatNumber(double value) {
@@ -386,21 +385,12 @@ void applyOverride(json& document, const std::string& assignment) {
   } catch (const json::parse_error&) {
     value = text;  // a bare word is a string
   }
-  json* node = &document;
-  std::stringstream parts(key);
-  std::string part;
-  std::vector<std::string> path;
-  while (std::getline(parts, part, '.')) {
-    path.push_back(part);
+  try {
+    document[pointerTo(key)] = value;  // creates the sections it needs
+  } catch (const json::exception&) {
+    throw InputError(key, "cannot be set: a section above it is not a JSON object",
+                     "fix the case file's structure");
   }
-  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
-    json& child = (*node)[path[i]];
-    if (!child.is_object()) {
-      child = json::object();
-    }
-    node = &child;
-  }
-  (*node)[path.back()] = value;
 }
 
 std::vector<std::string> caseKeyHelp() {
