@@ -5,6 +5,7 @@ add_library(ats_model
   error.cpp
   gas.cpp
   geometry.cpp
+  json_reader.cpp
   log.cpp
   simulation.cpp
   tank_curve.cpp

@@ -8,6 +8,7 @@
 
 #include "error.h"
 #include "geometry.h"
+#include "json_reader.h"
 #include "log.h"
 
 namespace ats::model {
@@ -166,33 +167,11 @@ bool isSection(const std::string& path) {
                      [&](const Field& f) { return std::string(f.key).rfind(prefix, 0) == 0; });
 }
 
-std::size_t editDistance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) {
-    row[j] = j;
-  }
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t above = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = above;
-    }
-  }
-  return row[b.size()];
-}
-
 [[noreturn]] void throwUnknownKey(const std::string& key) {
-  std::string best;
-  std::size_t bestDistance = 4;
-  for (const Field& f : schema()) {
-    const std::size_t d = editDistance(key, f.key);
-    if (d < bestDistance) {
-      bestDistance = d;
-      best = f.key;
-    }
-  }
+  std::vector<std::string> keys;
+  for (const Field& f : schema())
+    keys.emplace_back(f.key);
+  const std::string best = closestMatch(key, keys);
   throw InputError(key, "unknown key",
                    best.empty() ? "remove it; `ats simulate --help` lists the case keys"
                                 : "did you mean '" + best + "'?");

@@ -1,5 +1,6 @@
 #include "log.h"
 
+#include <map>
 #include <mutex>
 
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -11,6 +12,13 @@ namespace {
 std::mutex& registryMutex() {
   static std::mutex mutex;
   return mutex;
+}
+
+// The project's own registry, not spdlog's global one: a second copy of this library in the
+// process (the comedilib stand-in links it, hidden) must keep its loggers to itself.
+std::map<std::string, std::shared_ptr<spdlog::logger>>& loggers() {
+  static std::map<std::string, std::shared_ptr<spdlog::logger>> registry;
+  return registry;
 }
 
 spdlog::level::level_enum& currentLevel() {
@@ -31,20 +39,22 @@ std::shared_ptr<spdlog::sinks::dist_sink_mt> sinks() {
 
 std::shared_ptr<spdlog::logger> get(const std::string& subsystem) {
   std::lock_guard<std::mutex> lock(registryMutex());
-  if (auto existing = spdlog::get(subsystem)) {
-    return existing;
+  auto& registry = loggers();
+  if (const auto existing = registry.find(subsystem); existing != registry.end()) {
+    return existing->second;
   }
   auto logger = std::make_shared<spdlog::logger>(subsystem, sinks());
   logger->set_level(currentLevel());
   logger->set_pattern("[%H:%M:%S.%e] [%n] [%l] %v");
-  spdlog::register_logger(logger);
+  registry.emplace(subsystem, logger);
   return logger;
 }
 
 void setLevel(spdlog::level::level_enum level) {
   std::lock_guard<std::mutex> lock(registryMutex());
   currentLevel() = level;
-  spdlog::set_level(level);
+  for (auto& [name, logger] : loggers())
+    logger->set_level(level);
 }
 
 }  // namespace ats::log

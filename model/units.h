@@ -7,6 +7,7 @@ namespace ats::units {
 inline constexpr double kPascalPerPsi = 6894.757293168361;  // 1 lbf/in² exactly in SI
 inline constexpr double kMetrePerInch = 0.0254;
 inline constexpr double kMetrePerFoot = 0.3048;
+inline constexpr double kStandardGravity = 9.80665;  // 1 g in m/s² (exact by definition)
 
 constexpr double psiToPa(double psi) {
   return psi * kPascalPerPsi;
@@ -19,6 +20,12 @@ constexpr double ftPerSToMPerS(double ftPerS) {
 }
 constexpr double mPerSToFtPerS(double mPerS) {
   return mPerS / kMetrePerFoot;
+}
+constexpr double gToMPerS2(double g) {
+  return g * kStandardGravity;
+}
+constexpr double mPerS2ToG(double mPerS2) {
+  return mPerS2 / kStandardGravity;
 }
 
 }  // namespace ats::units

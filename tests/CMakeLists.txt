@@ -20,7 +20,8 @@ function(ats_add_test folder)
 endfunction()
 
 if(ATS_BUILD_TESTS)
-  ats_add_test(model units gas geometry tank dormand_prince deployment case_file calibration)
+  ats_add_test(model units gas geometry tank dormand_prince deployment case_file calibration
+               json_reader)
   target_link_libraries(model_tests PRIVATE ats_model)
   ats_add_test(cli cli)
   target_compile_definitions(cli_tests PRIVATE ATS_CLI="$<TARGET_FILE:ats>")

@@ -15,6 +15,7 @@
 #include "model/error.h"
 #include "model/parameters.h"
 #include "tests/support/cases.h"
+#include "tests/support/input_error.h"
 #include "tests/support/log_guard.h"
 #include "tests/support/tolerance.h"
 
@@ -53,16 +54,7 @@ Case parse(const json& doc, const std::vector<std::string>& overrides = {}) {
 
 /// Parses `doc` expecting an InputError; returns it (a default one after a recorded failure).
 InputError parseError(const json& doc, const std::vector<std::string>& overrides = {}) {
-  try {
-    parse(doc, overrides);
-  } catch (const InputError& e) {
-    return e;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected ats::InputError, got another exception: " << e.what();
-    return InputError("", "");
-  }
-  ADD_FAILURE() << "expected ats::InputError, the document was accepted";
-  return InputError("", "");
+  return test::inputErrorFrom([&] { parse(doc, overrides); });
 }
 
 // --- the shipped cases ---------------------------------------------------------------------------
