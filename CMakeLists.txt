@@ -9,6 +9,9 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# The comedilib stand-in (hw_sim/comedi_standin) is a shared library built from the core
+# libraries, so they are compiled position-independent.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(ATS_BUILD_TESTS "Build the unit tests" ON)
 option(ATS_BUILD_BENCHMARKS "Build the Google Benchmark programs in tests/bench" ON)
@@ -26,11 +29,19 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(spdlog 1.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+# comedilib 0.11 from Debian (libcomedi-dev). Linked as the shared libcomedi.so.0 only, never
+# the static libcomedi.a, so the tests can put the stand-in in its place (COMEDI.md §6.4).
+pkg_check_modules(COMEDILIB REQUIRED IMPORTED_TARGET comedilib>=0.11)
 
 # Where the shipped cases and parameter sets live, for tests and benchmarks.
 set(ATS_CONFIG_DIR "${CMAKE_CURRENT_SOURCE_DIR}/config")
+# Where the comedilib stand-in (libcomedi.so.0) is built; tests put it on LD_LIBRARY_PATH.
+set(ATS_STANDIN_DIR "${CMAKE_BINARY_DIR}/standin")
 
 add_subdirectory(model)
+add_subdirectory(daq)
 add_subdirectory(cli)
 
 if(ATS_BUILD_TESTS OR ATS_BUILD_BENCHMARKS)
