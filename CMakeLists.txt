@@ -42,6 +42,7 @@ set(ATS_STANDIN_DIR "${CMAKE_BINARY_DIR}/standin")
 
 add_subdirectory(model)
 add_subdirectory(daq)
+add_subdirectory(hw_sim)
 add_subdirectory(cli)
 
 if(ATS_BUILD_TESTS OR ATS_BUILD_BENCHMARKS)
