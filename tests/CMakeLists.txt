@@ -33,6 +33,14 @@ if(ATS_BUILD_TESTS)
   target_link_libraries(daq_tests PRIVATE ats_daq ats_hw_sim)
   ats_add_test(hw_sim rig_simulator sim_backend)
   target_link_libraries(hw_sim_tests PRIVATE ats_hw_sim)
+  # The real ComediBackend, linked against the real libcomedi.so.0 and run against the
+  # stand-in through LD_LIBRARY_PATH (COMEDI.md §6.4 a). Bound at start-up (-z now) so a
+  # function the stand-in lacks fails at once, not mid-test.
+  ats_add_test(comedi comedi_backend comedi_conformance standin
+               ENVIRONMENT "LD_LIBRARY_PATH=${ATS_STANDIN_DIR}")
+  target_link_libraries(comedi_tests PRIVATE ats_daq_comedi ats_hw_sim PkgConfig::COMEDILIB dl)
+  target_link_options(comedi_tests PRIVATE -Wl,-z,now)
+  add_dependencies(comedi_tests comedi_standin)
   ats_add_test(cli cli)
   target_compile_definitions(cli_tests PRIVATE ATS_CLI="$<TARGET_FILE:ats>")
   add_dependencies(cli_tests ats)
