@@ -6,3 +6,8 @@ add_executable(model_bench model_bench.cpp)
 target_include_directories(model_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(model_bench PRIVATE ATS_CONFIG_DIR="${ATS_CONFIG_DIR}")
 target_link_libraries(model_bench PRIVATE ats_model benchmark::benchmark ats_warnings)
+
+add_executable(daq_bench daq_bench.cpp)
+target_include_directories(daq_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(daq_bench PRIVATE ATS_CONFIG_DIR="${ATS_CONFIG_DIR}")
+target_link_libraries(daq_bench PRIVATE ats_daq ats_hw_sim benchmark::benchmark ats_warnings)
