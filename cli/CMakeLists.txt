@@ -2,11 +2,15 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.h 
 
 add_executable(ats
   main.cpp
+  backend_factory.cpp
   calibrate_command.cpp
+  daq_command.cpp
   output_file.cpp
   simulate_command.cpp
   tank_command.cpp
   table.cpp
 )
 target_include_directories(ats PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(ats PRIVATE ats_model CLI11::CLI11 ats_warnings)
+target_compile_definitions(ats PRIVATE ATS_DEFAULT_RIG_FILE="${ATS_CONFIG_DIR}/sim.rig.json")
+target_link_libraries(ats PRIVATE ats_model ats_daq ats_daq_comedi ats_hw_sim CLI11::CLI11
+                                  ats_warnings)

@@ -16,5 +16,9 @@ struct Command {
 Command addSimulateCommand(CLI::App& app);
 Command addTankCommand(CLI::App& app);
 Command addCalibrateCommand(CLI::App& app);
+Command addDaqCommand(CLI::App& app);
+
+/// The rig file used when none is given: the simulated rig shipped in config/.
+inline constexpr const char* kDefaultRigFile = ATS_DEFAULT_RIG_FILE;
 
 }  // namespace ats::cli

@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
       ats::cli::addSimulateCommand(app),
       ats::cli::addTankCommand(app),
       ats::cli::addCalibrateCommand(app),
+      ats::cli::addDaqCommand(app),
   };
 
   try {

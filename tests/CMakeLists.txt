@@ -42,8 +42,9 @@ if(ATS_BUILD_TESTS)
   target_link_options(comedi_tests PRIVATE -Wl,-z,now)
   add_dependencies(comedi_tests comedi_standin)
   ats_add_test(cli cli)
-  target_compile_definitions(cli_tests PRIVATE ATS_CLI="$<TARGET_FILE:ats>")
-  add_dependencies(cli_tests ats)
+  target_compile_definitions(cli_tests PRIVATE ATS_CLI="$<TARGET_FILE:ats>"
+                                               ATS_STANDIN_DIR="${ATS_STANDIN_DIR}")
+  add_dependencies(cli_tests ats comedi_standin)
 endif()
 
 if(ATS_BUILD_BENCHMARKS)

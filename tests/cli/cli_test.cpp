@@ -74,11 +74,12 @@ class Cli : public ::testing::Test {
     fs::remove_all(dir_, ignored);
   }
 
-  /// Runs `ats` with these arguments; stdout and stderr go to files in the test's directory.
-  Outcome ats(const std::vector<std::string>& args) const {
+  /// Runs `ats` with these arguments (and `environment`, e.g. "A=1 B=2", added to its
+  /// environment); stdout and stderr go to files in the test's directory.
+  Outcome ats(const std::vector<std::string>& args, const std::string& environment = "") const {
     const fs::path out = dir_ / "stdout.txt";
     const fs::path err = dir_ / "stderr.txt";
-    std::string command = quote(ATS_CLI);
+    std::string command = (environment.empty() ? "" : "env " + environment + " ") + quote(ATS_CLI);
     for (const auto& arg : args) {
       command += " " + quote(arg);
     }
@@ -146,7 +147,7 @@ std::vector<std::string> splitCsv(const std::string& line) {
 TEST_F(Cli, HelpListsTheSubcommands) {
   const Outcome run = ats({"--help"});
   EXPECT_EQ(run.exitCode, 0) << run.err;
-  for (const char* word : {"simulate", "tank", "calibrate-x0"}) {
+  for (const char* word : {"simulate", "tank", "calibrate-x0", "daq"}) {
     EXPECT_NE(run.out.find(word), std::string::npos) << word << " missing from:\n" << run.out;
   }
   EXPECT_NE(run.out.find("sage"), std::string::npos) << run.out;  // "Usage" / "usage"
@@ -159,12 +160,15 @@ TEST_F(Cli, VersionPrintsTheProjectVersion) {
 }
 
 TEST_F(Cli, EverySubcommandHasHelp) {
-  for (const char* sub : {"simulate", "tank", "calibrate-x0"}) {
+  for (const char* sub : {"simulate", "tank", "calibrate-x0", "daq"}) {
     SCOPED_TRACE(sub);
     const Outcome run = ats({sub, "--help"});
     EXPECT_EQ(run.exitCode, 0) << run.err;
     EXPECT_NE(run.out.find(sub), std::string::npos) << run.out;
   }
+  const Outcome info = ats({"daq", "info", "--help"});
+  EXPECT_EQ(info.exitCode, 0) << info.err;
+  EXPECT_NE(info.out.find("--rig"), std::string::npos) << info.out;
   // simulate's help lists the case keys scripts rely on.
   const Outcome run = ats({"simulate", "--help"});
   for (const char* key : {"reservoir.pressure_gauge_Pa", "bag.leak_area_m2", "sim.t_end_s"}) {
@@ -440,6 +444,58 @@ TEST_F(Cli, CalibrateX0ReproducesTheShippedBagValue) {
   ASSERT_TRUE(doc.contains("x0_m"));
   ASSERT_TRUE(doc["x0_m"].is_number());
   EXPECT_TRUE(isNear(doc["x0_m"].get<double>(), shipped, 0.0, 1e-4));
+}
+
+// --- daq info
+// ---------------------------------------------------------------------------------------
+
+TEST_F(Cli, DaqInfoDescribesTheDefaultSimulatedRig) {
+  const Outcome run = ats({"daq", "info", "--json"});
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const json info = parseStdout(run);
+  EXPECT_EQ(info.value("backend", ""), "sim");
+  EXPECT_EQ(info.value("sample_rate_Hz", 0.0), 5000.0);  // 200 000 ns is whole µs: granted as is
+  EXPECT_EQ(info.value("scans", 0), 3000);               // (0.1 + 0.5) s × 5000 Hz
+  ASSERT_EQ(info["channels"].size(), 4u);
+  EXPECT_EQ(info["channels"][1].value("role", ""), "bag_pressure");
+  EXPECT_EQ(info["channels"][3].value("role", ""), "fire_loopback");
+  EXPECT_FALSE(info.value("fire_line_active", true));
+}
+
+TEST_F(Cli, DaqInfoReportsTheRateAnA2150CGrants) {
+  json rig = readJson(configPath("a2150s_dio.rig.json"));
+  rig["sim"]["board_profile"] = "a2150c";
+  rig["sim"]["case"] = configPath("bag_a_ats.case.json");
+  const std::string rigPath = writeCase("a2150c.rig.json", rig);
+  const Outcome run = ats(
+      {"daq", "info", "--rig", rigPath, "--json"},
+      "LD_LIBRARY_PATH=" + quote(ATS_STANDIN_DIR) + " ATS_COMEDI_STANDIN_RIG=" + quote(rigPath));
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const json info = parseStdout(run);
+  EXPECT_EQ(info.value("driver", ""), "ni_at_a2150");
+  EXPECT_EQ(info.value("requested_sample_rate_Hz", 0.0), 5000.0);
+  EXPECT_NEAR(info.value("sample_rate_Hz", 0.0), 1e9 / 181408, 1e-6);  // 22 676 ns × 8
+  EXPECT_EQ(info.value("scans", 0), 3308);                             // ceil(0.6 s × 5512.4 Hz)
+  EXPECT_NE(run.err.find("grants"), std::string::npos) << "the grant is reported:\n" << run.err;
+}
+
+TEST_F(Cli, DaqInfoWithATypoInTheRigFileIsBadInputNamingTheKey) {
+  json rig = readJson(configPath("sim.rig.json"));
+  rig["chanels"] = rig["channels"];
+  const Outcome run = ats({"daq", "info", "--rig", writeCase("typo.rig.json", rig)});
+  EXPECT_EQ(run.exitCode, kExitBadInput);
+  EXPECT_NE(run.err.find("chanels"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("did you mean"), std::string::npos) << run.err;
+}
+
+TEST_F(Cli, DaqInfoOnACardThatIsNotThereSaysWhatToCheck) {
+  json rig = readJson(configPath("ni_m_series.rig.json"));
+  rig["ai"]["device"] = "/dev/comedi-missing";
+  rig["fire_line"]["device"] = "/dev/comedi-missing";
+  const Outcome run = ats({"daq", "info", "--rig", writeCase("missing.rig.json", rig)});
+  EXPECT_EQ(run.exitCode, 1) << run.err;
+  EXPECT_NE(run.err.find("/dev/comedi-missing"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("what to do"), std::string::npos) << run.err;
 }
 
 }  // namespace
