@@ -133,6 +133,10 @@ TYPED_TEST_P(BackendConformance, RejectsARangeTheChannelLacks) {
   EXPECT_THROW(this->backend_->setupScan(r), Error);
 }
 
+TYPED_TEST_P(BackendConformance, MakingAnUnconfiguredFireLineSafeIsHarmless) {
+  EXPECT_NO_THROW(this->backend_->setFireLine(false));  // every exit path does this
+}
+
 TYPED_TEST_P(BackendConformance, TheFireLineStartsSafeAndReadsBack) {
   this->backend_->configureFireLine(this->rig_.fire.line);
   EXPECT_FALSE(this->backend_->fireLineActive());
@@ -172,6 +176,7 @@ REGISTER_TYPED_TEST_SUITE_P(BackendConformance, DescribesAStreamingAnalogInput,
                             GrantsAPeriodAndScalesEveryChannel,
                             ACountedScanEndsAfterExactlyItsBytes, StopThenAnotherScanWorks,
                             RejectsAChannelTheDeviceLacks, RejectsARangeTheChannelLacks,
+                            MakingAnUnconfiguredFireLineSafeIsHarmless,
                             TheFireLineStartsSafeAndReadsBack,
                             AShotFindsTheFireOnTheLoopbackAndEndsSafe);
 
