@@ -33,6 +33,7 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 # comedilib 0.11 from Debian (libcomedi-dev). Linked as the shared libcomedi.so.0 only, never
 # the static libcomedi.a, so the tests can put the stand-in in its place (COMEDI.md §6.4).
+find_package(SQLite3 3.35 REQUIRED)
 pkg_check_modules(COMEDILIB REQUIRED IMPORTED_TARGET comedilib>=0.11)
 
 # Where the shipped cases and parameter sets live, for tests and benchmarks.
@@ -43,6 +44,7 @@ set(ATS_STANDIN_DIR "${CMAKE_BINARY_DIR}/standin")
 add_subdirectory(model)
 add_subdirectory(daq)
 add_subdirectory(hw_sim)
+add_subdirectory(db)
 add_subdirectory(cli)
 
 if(ATS_BUILD_TESTS OR ATS_BUILD_BENCHMARKS)
