@@ -41,7 +41,7 @@ if(ATS_BUILD_TESTS)
   target_link_libraries(comedi_tests PRIVATE ats_daq_comedi ats_hw_sim PkgConfig::COMEDILIB dl)
   target_link_options(comedi_tests PRIVATE -Wl,-z,now)
   add_dependencies(comedi_tests comedi_standin)
-  ats_add_test(db database run_store journal crash acquisition_journal)
+  ats_add_test(db database run_store journal crash exchange acquisition_journal)
   target_link_libraries(db_tests PRIVATE ats_db ats_daq ats_hw_sim)
   ats_add_test(cli cli)
   target_compile_definitions(cli_tests PRIVATE ATS_CLI="$<TARGET_FILE:ats>"
