@@ -6,11 +6,12 @@ add_executable(ats
   calibrate_command.cpp
   daq_command.cpp
   output_file.cpp
+  runs_command.cpp
   simulate_command.cpp
   tank_command.cpp
   table.cpp
 )
 target_include_directories(ats PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(ats PRIVATE ATS_DEFAULT_RIG_FILE="${ATS_CONFIG_DIR}/sim.rig.json")
-target_link_libraries(ats PRIVATE ats_model ats_daq ats_daq_comedi ats_hw_sim CLI11::CLI11
+target_link_libraries(ats PRIVATE ats_model ats_daq ats_daq_comedi ats_hw_sim ats_db CLI11::CLI11
                                   ats_warnings)

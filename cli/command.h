@@ -1,6 +1,7 @@
 #pragma once
 
 #include <functional>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -17,6 +18,8 @@ Command addSimulateCommand(CLI::App& app);
 Command addTankCommand(CLI::App& app);
 Command addCalibrateCommand(CLI::App& app);
 Command addDaqCommand(CLI::App& app);
+/// `ats runs list|show|export|import|delete` and `ats db check|backup`.
+std::vector<Command> addRunsCommands(CLI::App& app);
 
 /// The rig file used when none is given: the simulated rig shipped in config/.
 inline constexpr const char* kDefaultRigFile = ATS_DEFAULT_RIG_FILE;

@@ -35,12 +35,13 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", verbose, "Log debug messages to stderr");
   app.add_flag("-q,--quiet", quiet, "Log only errors");
 
-  const std::vector<ats::cli::Command> commands = {
+  std::vector<ats::cli::Command> commands = {
       ats::cli::addSimulateCommand(app),
       ats::cli::addTankCommand(app),
       ats::cli::addCalibrateCommand(app),
       ats::cli::addDaqCommand(app),
   };
+  for (auto& command : ats::cli::addRunsCommands(app)) commands.push_back(std::move(command));
 
   try {
     app.parse(argc, argv);

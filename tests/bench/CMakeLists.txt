@@ -11,3 +11,7 @@ add_executable(daq_bench daq_bench.cpp)
 target_include_directories(daq_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(daq_bench PRIVATE ATS_CONFIG_DIR="${ATS_CONFIG_DIR}")
 target_link_libraries(daq_bench PRIVATE ats_daq ats_hw_sim benchmark::benchmark ats_warnings)
+
+add_executable(db_bench db_bench.cpp)
+target_include_directories(db_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(db_bench PRIVATE ats_db benchmark::benchmark ats_warnings)

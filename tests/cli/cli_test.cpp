@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "db/run_store.h"
 #include "tests/support/cases.h"
 #include "tests/support/tolerance.h"
 
@@ -496,6 +497,161 @@ TEST_F(Cli, DaqInfoOnACardThatIsNotThereSaysWhatToCheck) {
   EXPECT_EQ(run.exitCode, 1) << run.err;
   EXPECT_NE(run.err.find("/dev/comedi-missing"), std::string::npos) << run.err;
   EXPECT_NE(run.err.find("what to do"), std::string::npos) << run.err;
+}
+
+// --- runs and db
+// -----------------------------------------------------------------------------------
+
+/// A database with three finished runs of a standoff series (0, 4 and 10 in), made through the
+/// store as a shot would make them.
+class CliRuns : public Cli {
+ protected:
+  void SetUp() override {
+    Cli::SetUp();
+    dbPath_ = (dir_ / "runs.sqlite").string();
+    ats::db::Database database = ats::db::Database::open(dbPath_);
+    ats::db::RunStore store(database);
+    int day = 10;  // one a day: the 10 in run is the newest
+    for (int standoffIn : {0, 4, 10})
+      ids_.push_back(store.insertRun(run(standoffIn, day++)));
+  }
+  static ats::db::RunRecord run(int standoffIn, int day) {
+    ats::db::RunRecord r;
+    r.header.startedUtc = "2026-12-" + std::to_string(day) + "T09:00:00.000Z";
+    r.header.operatorName = standoffIn == 4 ? "lee" : "kim";
+    r.header.sampleRateHz = 5000;
+    r.header.pretriggerScans = 2;
+    r.header.tags = {"proximity"};
+    r.header.setup = {{"bag", {{"id", "Bag A"}}},
+                      {"target", {{"name", "mid"}, {"standoff_m", standoffIn * 0.0254}}},
+                      {"reservoir", {{"pressure_gauge_Pa", 448159.0}}}};
+    r.status = ats::db::RunStatus::Complete;
+    r.t0Scan = 2;
+    ats::db::ChannelRecord p2;
+    p2.name = "P2";
+    p2.role = "bag_pressure";
+    p2.quantity = "pressure";
+    p2.unit = "Pa";
+    // 1 V per count above 0 V at 1e-4 V/Pa: raw 0..4 reads 0, 10, 20, 30, 40 kPa.
+    p2.scaling.maxdata = 65535;
+    p2.scaling.polynomial = {0, 1, 0, 0};
+    p2.scaling.sensitivityVPerSi = 1e-4;
+    p2.raw = {0, 1, 2, 3, 4};
+    r.channels.push_back(p2);
+    return r;
+  }
+  std::vector<std::string> withDb(std::vector<std::string> args) const {
+    args.push_back("--db");
+    args.push_back(dbPath_);
+    return args;
+  }
+  std::string dbPath_;
+  std::vector<std::int64_t> ids_;
+};
+
+TEST_F(CliRuns, ListFiltersByStandoffAndGivesTheDocumentedKeys) {
+  const Outcome run = ats(withDb({"runs", "list", "--standoff-min-in", "3", "--json"}));
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const json rows = json::parse(run.out);
+  ASSERT_EQ(rows.size(), 2u) << run.out;  // 4 in and 10 in
+  for (const char* key : {"run_id", "status", "started_utc", "operator", "standoff_m",
+                          "reservoir_pressure_gauge_Pa"}) {
+    EXPECT_TRUE(rows[0].contains(key)) << key;
+  }
+  EXPECT_EQ(rows[0].value("standoff_m", 0.0), 10 * 0.0254);  // newest first: the 10 in run
+  EXPECT_EQ(rows[1].value("operator", ""), "lee");
+}
+
+TEST_F(CliRuns, ShowGivesTheRunWithItsChannels) {
+  const Outcome run = ats(withDb({"runs", "show", std::to_string(ids_[1]), "--json"}));
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const json shown = parseStdout(run);
+  EXPECT_EQ(shown.value("status", ""), "complete");
+  EXPECT_EQ(shown.value("samples_per_channel", 0), 5);
+  for (const char* key : {"checklist", "events", "counters", "metrics"}) {
+    EXPECT_TRUE(shown.contains(key)) << key;
+  }
+}
+
+TEST_F(CliRuns, ExportCsvWritesEngineeringUnitsFromT0) {
+  const std::string csv = (dir_ / "run.csv").string();
+  const Outcome run =
+      ats(withDb({"runs", "export", std::to_string(ids_[0]), "--format", "csv", "--out", csv}));
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  std::ifstream in(csv);
+  std::string line;
+  std::vector<std::string> rows;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] != '#')
+      rows.push_back(line);
+  }
+  ASSERT_EQ(rows.size(), 6u);  // the header row and 5 scans
+  EXPECT_EQ(rows[0], "t_s,P2_gauge_Pa");
+  // Scan 0 is two scans before T0 at 5 kHz: -0.0004 s; raw 0 reads 0 Pa; scan 4 reads 40 kPa.
+  EXPECT_NEAR(std::stod(rows[1].substr(0, rows[1].find(','))), -0.0004, 1e-12);
+  EXPECT_NEAR(std::stod(rows[5].substr(rows[5].find(',') + 1)), 40000.0, 1e-6);
+}
+
+TEST_F(CliRuns, ExportThenImportMmeGivesTheSameSamples) {
+  const std::string mme = (dir_ / "run.zip").string();
+  ASSERT_EQ(
+      ats(withDb({"runs", "export", std::to_string(ids_[2]), "--format", "mme", "--out", mme}))
+          .exitCode,
+      0);
+  const std::string other = (dir_ / "other.sqlite").string();
+  const Outcome imported = ats({"runs", "import", mme, "--db", other});
+  ASSERT_EQ(imported.exitCode, 0) << imported.err;
+  const std::string newId = imported.out.substr(0, imported.out.find('\n'));
+  ats::db::Database database = ats::db::Database::open(other, ats::db::OpenMode::ReadOnly);
+  const auto back = ats::db::RunStore(database).load(std::stoll(newId));
+  ASSERT_EQ(back.scanCount(), 5u);
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_NEAR(back.channels[0].engineering(i), 10000.0 * i, 1e-3);
+  }
+  const Outcome again = ats(withDb({"runs", "import", mme}));
+  EXPECT_EQ(again.exitCode, kExitBadInput) << "the run is in this database already";
+  EXPECT_NE(again.err.find("already stored as run " + std::to_string(ids_[2])), std::string::npos)
+      << again.err;
+}
+
+TEST_F(CliRuns, DeleteAsksAndKeepsTheRunWithoutYes) {
+  const Outcome refused = ats(withDb({"runs", "delete", std::to_string(ids_[0])}));
+  EXPECT_EQ(refused.exitCode, kExitBadInput);
+  EXPECT_NE(refused.err.find("--yes"), std::string::npos) << refused.err;
+  const Outcome deleted = ats(withDb({"runs", "delete", std::to_string(ids_[0]), "--yes"}));
+  EXPECT_EQ(deleted.exitCode, 0) << deleted.err;
+  const Outcome gone = ats(withDb({"runs", "show", std::to_string(ids_[0])}));
+  EXPECT_EQ(gone.exitCode, 1);
+  EXPECT_NE(gone.err.find("ats runs list"), std::string::npos) << gone.err;
+  EXPECT_EQ(json::parse(ats(withDb({"runs", "list", "--json"})).out).size(), 2u);
+}
+
+TEST_F(CliRuns, DbCheckAndBackup) {
+  const Outcome check = ats(withDb({"db", "check", "--json"}));
+  ASSERT_EQ(check.exitCode, 0) << check.err;
+  const json report = parseStdout(check);
+  EXPECT_TRUE(report.value("ok", false));
+  EXPECT_EQ(report.value("runs", 0), 3);
+  const std::string copy = (dir_ / "copy.sqlite").string();
+  ASSERT_EQ(ats(withDb({"db", "backup", copy})).exitCode, 0);
+  const Outcome listed = ats({"runs", "list", "--json", "--db", copy});
+  EXPECT_EQ(json::parse(listed.out).size(), 3u);
+  EXPECT_EQ(ats(withDb({"db", "backup", copy})).exitCode, 1) << "never overwrites";
+}
+
+TEST_F(CliRuns, ADatabaseThatIsNotOneSaysSo) {
+  const std::string bogus = (dir_ / "bogus.sqlite").string();
+  std::ofstream(bogus) << std::string(4096, 'x');
+  const Outcome run = ats({"runs", "list", "--db", bogus});
+  EXPECT_EQ(run.exitCode, 1);
+  EXPECT_NE(run.err.find("not an SQLite database"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("what to do"), std::string::npos) << run.err;
+}
+
+TEST_F(CliRuns, TheDatabaseComesFromAtsDbWhenNoDbIsGiven) {
+  const Outcome run = ats({"runs", "list", "--json"}, "ATS_DB=" + quote(dbPath_));
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  EXPECT_EQ(json::parse(run.out).size(), 3u);
 }
 
 }  // namespace
