@@ -43,6 +43,8 @@ if(ATS_BUILD_TESTS)
   add_dependencies(comedi_tests comedi_standin)
   ats_add_test(db database run_store journal crash exchange acquisition_journal)
   target_link_libraries(db_tests PRIVATE ats_db ats_daq ats_hw_sim)
+  ats_add_test(analysis cfc_filter signal shot_analysis iso18571 prediction fit)
+  target_link_libraries(analysis_tests PRIVATE ats_analysis ats_daq ats_hw_sim)
   ats_add_test(cli cli)
   target_link_libraries(cli_tests PRIVATE ats_db)
   target_compile_definitions(cli_tests PRIVATE ATS_CLI="$<TARGET_FILE:ats>"

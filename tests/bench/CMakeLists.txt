@@ -15,3 +15,9 @@ target_link_libraries(daq_bench PRIVATE ats_daq ats_hw_sim benchmark::benchmark 
 add_executable(db_bench db_bench.cpp)
 target_include_directories(db_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(db_bench PRIVATE ats_db benchmark::benchmark ats_warnings)
+
+add_executable(analysis_bench analysis_bench.cpp)
+target_include_directories(analysis_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(analysis_bench PRIVATE ATS_CONFIG_DIR="${ATS_CONFIG_DIR}")
+target_link_libraries(analysis_bench PRIVATE ats_analysis ats_daq ats_hw_sim benchmark::benchmark
+                                             ats_warnings)

@@ -13,37 +13,13 @@
 #include "hw_sim/sim_backend.h"
 #include "hw_sim/sim_settings.h"
 #include "tests/support/cases.h"
+#include "tests/support/simulated_run.h"
 
 namespace ats::db {
 namespace {
 
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
-
-std::vector<ChannelRecord> channelsOf(const daq::RigFile& rig,
-                                      const std::vector<daq::ChannelScaling>& scaling) {
-  std::vector<ChannelRecord> channels;
-  for (std::size_t i = 0; i < scaling.size(); ++i) {
-    const auto& s = scaling[i];
-    ChannelRecord c;
-    c.name = s.name;
-    c.role = daq::toString(s.role);
-    c.quantity = daq::toString(daq::quantityOf(s.role));
-    c.unit = daq::siUnit(daq::quantityOf(s.role));
-    c.sensorSerial = rig.channels[i].sensorSerial;
-    c.scaling.maxdata = s.maxdata;
-    c.scaling.rangeMinV = s.range.minV;
-    c.scaling.rangeMaxV = s.range.maxV;
-    for (std::size_t k = 0; k < 4; ++k)
-      c.scaling.polynomial[k] = s.toVolts.coefficients[k];
-    c.scaling.polynomialOrder = s.toVolts.order;
-    c.scaling.sensitivityVPerSi = s.sensor.sensitivityVPerSi;
-    c.scaling.offsetV = s.sensor.offsetV;
-    c.scaling.invert = s.sensor.invert;
-    channels.push_back(c);
-  }
-  return channels;
-}
 
 TEST(AcquisitionJournal, EveryAcquiredScanIsJournaledAndFinalized) {
   const std::string path =
@@ -67,7 +43,7 @@ TEST(AcquisitionJournal, EveryAcquiredScanIsJournaledAndFinalized) {
       static_cast<std::int64_t>(daq::scansFor(rig.ai.pretriggerS, header.sampleRateHz));
   RunRecord record;
   record.header = header;
-  record.channels = channelsOf(rig, scaling);
+  record.channels = test::channelRecordsOf(rig, scaling);
   record.id = store.beginRun(header, record.channels);
 
   Journal journal(path, record.id, setup.channelCount());
