@@ -2,6 +2,7 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.h 
 
 add_executable(ats
   main.cpp
+  analyze_command.cpp
   backend_factory.cpp
   calibrate_command.cpp
   daq_command.cpp
@@ -12,6 +13,8 @@ add_executable(ats
   table.cpp
 )
 target_include_directories(ats PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_compile_definitions(ats PRIVATE ATS_DEFAULT_RIG_FILE="${ATS_CONFIG_DIR}/sim.rig.json")
-target_link_libraries(ats PRIVATE ats_model ats_daq ats_daq_comedi ats_hw_sim ats_db CLI11::CLI11
+target_compile_definitions(ats PRIVATE ATS_DEFAULT_RIG_FILE="${ATS_CONFIG_DIR}/sim.rig.json"
+                                      ATS_DEFAULT_CASE_FILE="${ATS_CONFIG_DIR}/bag_a_ats.case.json")
+target_link_libraries(ats PRIVATE ats_model ats_daq ats_daq_comedi ats_hw_sim ats_db ats_analysis
+                                  CLI11::CLI11
                                   ats_warnings)

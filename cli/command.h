@@ -21,7 +21,12 @@ Command addDaqCommand(CLI::App& app);
 /// `ats runs list|show|export|import|delete` and `ats db check|backup`.
 std::vector<Command> addRunsCommands(CLI::App& app);
 
+/// `ats analyze` and `ats fit`.
+std::vector<Command> addAnalysisCommands(CLI::App& app);
+
 /// The rig file used when none is given: the simulated rig shipped in config/.
 inline constexpr const char* kDefaultRigFile = ATS_DEFAULT_RIG_FILE;
+/// The case model predictions start from when none is given: the calibrated Bag A ATS case.
+inline constexpr const char* kDefaultCaseFile = ATS_DEFAULT_CASE_FILE;
 
 }  // namespace ats::cli

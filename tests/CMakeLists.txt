@@ -46,7 +46,7 @@ if(ATS_BUILD_TESTS)
   ats_add_test(analysis cfc_filter signal shot_analysis iso18571 prediction fit)
   target_link_libraries(analysis_tests PRIVATE ats_analysis ats_daq ats_hw_sim)
   ats_add_test(cli cli)
-  target_link_libraries(cli_tests PRIVATE ats_db)
+  target_link_libraries(cli_tests PRIVATE ats_db ats_daq ats_hw_sim)
   target_compile_definitions(cli_tests PRIVATE ATS_CLI="$<TARGET_FILE:ats>"
                                                ATS_STANDIN_DIR="${ATS_STANDIN_DIR}")
   add_dependencies(cli_tests ats comedi_standin)

@@ -18,6 +18,7 @@
 
 #include "db/run_store.h"
 #include "tests/support/cases.h"
+#include "tests/support/simulated_run.h"
 #include "tests/support/tolerance.h"
 
 namespace {
@@ -652,6 +653,62 @@ TEST_F(CliRuns, TheDatabaseComesFromAtsDbWhenNoDbIsGiven) {
   const Outcome run = ats({"runs", "list", "--json"}, "ATS_DB=" + quote(dbPath_));
   ASSERT_EQ(run.exitCode, 0) << run.err;
   EXPECT_EQ(json::parse(run.out).size(), 3u);
+}
+
+// --- analyze and fit
+// ---------------------------------------------------------------------------------
+
+/// A database holding one simulated shot of the default rig (the calibrated Bag A case).
+class CliAnalysis : public Cli {
+ protected:
+  void SetUp() override {
+    Cli::SetUp();
+    dbPath_ = (dir_ / "runs.sqlite").string();
+    ats::db::Database database = ats::db::Database::open(dbPath_);
+    run_ = ats::db::RunStore(database).insertRun(ats::test::simulatedRun(7));
+  }
+  std::string dbPath_;
+  std::int64_t run_ = 0;
+};
+
+TEST_F(CliAnalysis, AnalyzeGivesTheDocumentedKeysAndTheModelScore) {
+  const Outcome run = ats({"analyze", std::to_string(run_), "--db", dbPath_, "--json"});
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const json out = parseStdout(run);
+  for (const char* key :
+       {"peak_target_velocity_m_s", "time_of_peak_target_velocity_s", "t0_s", "cfc", "variant"}) {
+    EXPECT_TRUE(out.contains(key)) << key;
+  }
+  EXPECT_EQ(out.value("cfc", 0), 180);
+  EXPECT_EQ(out.value("variant", ""), "j211");
+  // The simulated rig fires after its 0.1 s pre-trigger; rupture follows after the plunger
+  // delay (4 ms nominal, a few ms of jitter).
+  EXPECT_GT(out.value("t0_s", 0.0), 0.1);
+  EXPECT_LT(out.value("t0_s", 0.0), 0.115);
+  // The calibrated case gives 7.04 m/s; a shot of the rig varies by its shot-to-shot spread.
+  EXPECT_NEAR(out.value("peak_target_velocity_m_s", 0.0), 7.04, 0.25 * 7.04);
+  const json model = out.at("model");
+  EXPECT_GT(model.at("iso18571").at("velocity").value("total", 0.0), 0.5);
+  EXPECT_LE(model.at("iso18571").at("velocity").value("total", 2.0), 1.0);
+}
+
+TEST_F(CliAnalysis, AClassThisRateCannotCarryIsRefusedNamingTheRateNeeded) {
+  const Outcome run = ats({"analyze", std::to_string(run_), "--db", dbPath_, "--cfc", "600"});
+  EXPECT_EQ(run.exitCode, kExitBadInput);
+  EXPECT_NE(run.err.find("6000 Hz"), std::string::npos) << run.err;
+}
+
+TEST_F(CliAnalysis, FitReportsProgressOnStderrAndTheResultAsJson) {
+  const Outcome run = ats({"fit", std::to_string(run_), "--db", dbPath_, "--params", "xi,cd"});
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  EXPECT_NE(run.err.find("iteration"), std::string::npos) << run.err;
+  const json out = parseStdout(run);
+  ASSERT_EQ(out.at("parameters").size(), 2u);
+  EXPECT_EQ(out["parameters"][0].value("key", ""), "bag.area_volume_fraction_xi");
+  EXPECT_LE(out.at("cost").value("after", 1.0), out.at("cost").value("before", 0.0));
+  const Outcome bad = ats({"fit", std::to_string(run_), "--db", dbPath_, "--params", "zeta"});
+  EXPECT_EQ(bad.exitCode, kExitBadInput);
+  EXPECT_NE(bad.err.find("xi"), std::string::npos) << "the allowed names are listed:\n" << bad.err;
 }
 
 }  // namespace
