@@ -41,8 +41,10 @@ int main(int argc, char** argv) {
       ats::cli::addCalibrateCommand(app),
       ats::cli::addDaqCommand(app),
   };
-  for (auto& command : ats::cli::addRunsCommands(app)) commands.push_back(std::move(command));
-  for (auto& command : ats::cli::addAnalysisCommands(app)) commands.push_back(std::move(command));
+  for (auto& command : ats::cli::addRunsCommands(app))
+    commands.push_back(std::move(command));
+  for (auto& command : ats::cli::addAnalysisCommands(app))
+    commands.push_back(std::move(command));
 
   try {
     app.parse(argc, argv);

@@ -315,7 +315,8 @@ void SimBackend::configureFireLine(const daq::FireLineSpec& line) {
 }
 
 void SimBackend::setFireLine(bool active) {
-  if (!fireLine_ && !active) return;  // nothing configured is already safe
+  if (!fireLine_ && !active)
+    return;  // nothing configured is already safe
   requirePresent("setFireLine");
   if (!fireLine_) {
     throw configurationError("setFireLine", "the fire line is not configured", kDevice,
