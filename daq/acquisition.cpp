@@ -115,6 +115,9 @@ bool Acquisition::scheduleFire(std::uint64_t atScan, std::uint64_t pulseScans) {
 }
 
 void Acquisition::cancelFire() {
+  // Under the lock that the raise holds: once this returns, the line is either not raised at
+  // all or raised already (and dropped at the next loop).
+  std::lock_guard lock(mutex_);
   fireCancelled_.store(true, std::memory_order_release);
 }
 
@@ -171,6 +174,10 @@ void Acquisition::run() {
   } catch (const std::exception& e) {
     log->error("acquisition ended after {} scans: {}", scans_.load(), e.what());
     finish(AcquisitionEnd::Failed, e.what(), "the scans read so far are kept; report this");
+  } catch (...) {  // whatever a callback throws, the line must still be made safe
+    log->error("acquisition ended after {} scans: an unknown exception", scans_.load());
+    finish(AcquisitionEnd::Failed, "an unknown exception ended the acquisition",
+           "the scans read so far are kept; report this");
   }
 }
 
@@ -214,13 +221,16 @@ void Acquisition::driveFireLine() {
   const std::uint64_t read = scans_.load(std::memory_order_relaxed);
   const std::uint64_t acquired = read + backend_.bufferedBytes() / setup_.scanBytes();
   if (!fire.commanded && read >= *fireAt) {
+    std::lock_guard lock(mutex_);
+    if (fireCancelled_.load(std::memory_order_acquire))
+      return;  // cancelled meanwhile
     backend_.setFireLine(true);
     lineActive_.store(true, std::memory_order_release);
-    std::lock_guard lock(mutex_);
     fire_.commanded = true;
     fire_.commandScanEstimate = acquired;
     log::get("daq")->info("fire line active at scan ~{}", acquired);
-  } else if (fire.commanded && active && acquired >= fire.commandScanEstimate + pulse) {
+  } else if (fire.commanded && active && acquired >= fire.commandScanEstimate &&
+             acquired - fire.commandScanEstimate >= pulse) {
     backend_.setFireLine(false);
     lineActive_.store(false, std::memory_order_release);
     std::lock_guard lock(mutex_);
@@ -279,8 +289,12 @@ void Acquisition::acceptScans(std::size_t firstSample, std::size_t scans) {
 }
 
 void Acquisition::finish(AcquisitionEnd end, std::string message, std::string hint) {
-  forceFireLineSafe(backend_);
-  lineActive_.store(false, std::memory_order_release);
+  if (forceFireLineSafe(backend_)) {
+    lineActive_.store(false, std::memory_order_release);
+  } else {
+    message += "; the fire line could not be driven to its safe level";
+    hint = "make the rig safe by hand: close the reservoir supply and vent it. " + hint;
+  }
   try {
     backend_.stop();
   } catch (const std::exception& e) {

@@ -121,7 +121,8 @@ class Acquisition {
 
   AcquisitionCounters counters() const;
   FireRecord fire() const;
-  /// Whether the fire line is currently driven active (as last written by this thread).
+  /// Whether the fire line may be active: last driven active by this thread, or a drive to its
+  /// safe level failed (then the outcome says so and the rig must be made safe by hand).
   bool fireLineDriven() const { return lineActive_.load(std::memory_order_acquire); }
   AcquisitionOutcome outcome() const;
   /// Every scan read, interleaved raw samples. Only once finished().

@@ -34,14 +34,16 @@ const char* toString(Aref aref) {
   return "?";
 }
 
-void forceFireLineSafe(Backend& backend) noexcept {
+bool forceFireLineSafe(Backend& backend) noexcept {
   try {
     backend.setFireLine(false);
+    return true;
   } catch (const std::exception& e) {
     log::get("daq")->critical("could not drive the fire line to its safe level: {}", e.what());
   } catch (...) {
     log::get("daq")->critical("could not drive the fire line to its safe level");
   }
+  return false;
 }
 
 }  // namespace ats::daq

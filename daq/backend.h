@@ -147,6 +147,7 @@ class Backend {
 
 /// Drives the fire line to its safe level, swallowing (and logging) any error: for destructors
 /// and fault paths, where the first failure must not hide the attempt to make the rig safe.
-void forceFireLineSafe(Backend& backend) noexcept;
+/// Returns whether the safe level was written.
+bool forceFireLineSafe(Backend& backend) noexcept;
 
 }  // namespace ats::daq

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 
 #include <comedilib.h>
 #include <poll.h>
@@ -336,6 +337,12 @@ ScanSetup ComediBackend::setupScan(const ScanRequest& request) {
     stop();
   subdevice_ = request.subdevice;
   comedi_t* dev = ai_.get();
+  if (request.scanCount > std::numeric_limits<unsigned>::max()) {
+    throw Error(Error::Kind::Configuration, "setupScan", "", aiObject(),
+                "a counted scan holds at most " +
+                    std::to_string(std::numeric_limits<unsigned>::max()) +
+                    " scans (Comedi's stop_arg); shorten ai.posttrigger_s");
+  }
   if (request.subdevice < 0 || request.subdevice >= comedi_get_n_subdevices(dev) ||
       comedi_get_subdevice_type(dev, static_cast<unsigned>(request.subdevice)) != COMEDI_SUBD_AI) {
     throw Error(Error::Kind::Configuration, "setupScan", "not an analog input", aiObject(),
@@ -380,6 +387,10 @@ ReadResult ComediBackend::read(std::uint8_t* buffer, std::size_t capacity,
   const int ready = ::poll(&p, 1, static_cast<int>(timeout.count()));
   if (ready == 0 || (ready < 0 && errno == EINTR))
     return {0, ReadStatus::Timeout};
+  if (ready < 0) {
+    throw Error(Error::Kind::Io, "poll", std::strerror(errno), aiObject(),
+                "the device file cannot be waited on; check the card");
+  }
   const ssize_t n = options_.read(p.fd, buffer, capacity);
   if (n > 0)
     return {static_cast<std::size_t>(n), ReadStatus::Data};
@@ -416,6 +427,11 @@ void ComediBackend::stop() {
 }
 
 void ComediBackend::configureFireLine(const FireLineSpec& line) {
+  // A line configured before is made safe and forgotten first: a failure below must not leave
+  // it active, nor leave a half-configured new line that later safe drives would target.
+  if (fireConfigured_)
+    setFireLine(false);
+  fireConfigured_ = false;
   fire_ = line;
   separateFireDevice_.reset();
   if (line.device != options_.aiDevice)

@@ -198,6 +198,12 @@ TEST(Acquisition, DeviceLossWhileFiringKeepsTheScansAndTriesToMakeTheLineSafe) {
   EXPECT_FALSE(backend.fireWrites.back().active) << "the safe level must be attempted";
   EXPECT_FALSE(backend.lineActive);
   EXPECT_GT(lossIsLogged.count(), 0);
+  // The safe write failed, so the acquisition cannot claim the line is safe: it says so.
+  EXPECT_TRUE(run.acquisition.fireLineDriven());
+  EXPECT_NE(run.acquisition.outcome().message.find("could not be driven to its safe level"),
+            std::string::npos)
+      << run.acquisition.outcome().message;
+  EXPECT_NE(run.acquisition.outcome().hint.find("by hand"), std::string::npos);
 }
 
 TEST(Acquisition, AnExceptionFromTheBackendEndsInFailedWithTheDataKept) {
@@ -212,6 +218,23 @@ TEST(Acquisition, AnExceptionFromTheBackendEndsInFailedWithTheDataKept) {
   EXPECT_NE(run.acquisition.outcome().message.find("scripted failure"), std::string::npos);
   expectRecordMatches(backend, run.acquisition.record(), 64);
   EXPECT_FALSE(backend.lineActive);
+}
+
+TEST(Acquisition, WhateverAChunkConsumerThrowsTheLineEndsSafe) {
+  ScriptedBackend backend;
+  AcquisitionOptions options;
+  options.onChunk = [](const Chunk& chunk) {
+    if (chunk.firstScan > 300)
+      throw 42;  // not even a std::exception
+  };
+  Shot run(backend, options);
+  ASSERT_TRUE(run.acquisition.scheduleFire(200, 1000));
+  test::ExpectedWarnings failureIsLogged;
+  run.startAndWait();
+  EXPECT_EQ(run.acquisition.outcome().end, AcquisitionEnd::Failed);
+  EXPECT_TRUE(run.acquisition.fire().commanded);
+  EXPECT_FALSE(backend.lineActive);
+  EXPECT_FALSE(run.acquisition.fireLineDriven());
 }
 
 TEST(Acquisition, StopEndsAnUncountedScan) {
