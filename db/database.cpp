@@ -142,8 +142,16 @@ Database Database::open(const std::string& path, OpenMode mode) {
 }
 
 Database Database::openWriter(const std::string& path) {
+  if (!fs::exists(path)) {  // never create one here: the file is the one the shot began in
+    throw Error(Error::Kind::NotFound, "", "the database file is gone", path,
+                "the shot's data are kept in memory; save the run elsewhere");
+  }
   auto connection = std::make_unique<Connection>(path, false);
   requireDatabase(*connection);
+  if (schemaVersion(*connection) == 0) {
+    throw Error(Error::Kind::NotFound, "PRAGMA user_version", "no ATS Control schema", path,
+                "the journal writes only into a database a shot has begun in");
+  }
   connection->execute("PRAGMA foreign_keys = ON");
   connection->execute("PRAGMA synchronous = NORMAL");
   Database database(path, std::move(connection), false);
@@ -177,10 +185,11 @@ void Database::backupTo(const std::string& destination) {
     target.fail(sqlite3_errcode(target.handle()), "sqlite3_backup_init");
   const int stepped = sqlite3_backup_step(backup, -1);
   const int finished = sqlite3_backup_finish(backup);
-  if (stepped != SQLITE_DONE)
-    target.fail(stepped, "sqlite3_backup_step");
-  if (finished != SQLITE_OK)
-    target.fail(finished, "sqlite3_backup_finish");
+  if (stepped != SQLITE_DONE || finished != SQLITE_OK) {
+    std::error_code ignored;
+    fs::remove(destination, ignored);  // no half copy to be taken for a backup later
+    target.fail(stepped != SQLITE_DONE ? stepped : finished, "sqlite3_backup_step");
+  }
 }
 
 std::string Database::integrityCheck() {

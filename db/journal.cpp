@@ -126,34 +126,47 @@ void Journal::write(RunStore* store, std::deque<Chunk>& batch) {
     return;
   }
   if (store) {
-    std::vector<JournalChunk> chunks;
-    std::uint64_t scans = 0;
-    for (const auto& chunk : batch) {
-      chunks.push_back({chunk.firstScan, chunk.scans, chunk.samples.data()});
-      scans += chunk.scans;
-    }
+    bool committed = false;
+    JournalStats now;
     try {
+      std::vector<JournalChunk> chunks;
+      std::uint64_t scans = 0;
+      for (const auto& chunk : batch) {
+        chunks.push_back({chunk.firstScan, chunk.scans, chunk.samples.data()});
+        scans += chunk.scans;
+      }
       store->appendChunks(run_, chunks);
-      JournalStats now;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        ++stats_.commits;
-        stats_.chunksCommitted += batch.size();
-        stats_.scansCommitted += scans;
-        now = stats_;
-      }
-      if (options_.onCommitted) {
-        options_.onCommitted(now);
-      }
-      return;
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++stats_.commits;
+      stats_.chunksCommitted += batch.size();
+      stats_.scansCommitted += scans;
+      now = stats_;
+      committed = true;
     } catch (const Error& e) {
       fail(e.kind(), e.what());
     } catch (const std::exception& e) {
       fail(Error::Kind::Other, e.what());
     }
+    if (committed) {
+      notifyCommitted(now);
+      return;
+    }
   }
   std::lock_guard<std::mutex> lock(mutex_);
   stats_.chunksNotJournaled += batch.size();
+}
+
+// The observer runs on the writer thread; whatever it throws must not stop the journal nor
+// count a committed batch as lost.
+void Journal::notifyCommitted(const JournalStats& stats) {
+  if (!options_.onCommitted) {
+    return;
+  }
+  try {
+    options_.onCommitted(stats);
+  } catch (...) {
+    log::get("db")->warn("run {}: the journal's commit observer failed; journaling goes on", run_);
+  }
 }
 
 void Journal::fail(Error::Kind kind, const std::string& what) {

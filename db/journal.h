@@ -75,6 +75,7 @@ class Journal {
   /// journaled.
   void write(RunStore* store, std::deque<Chunk>& batch);
   void fail(Error::Kind kind, const std::string& what);
+  void notifyCommitted(const JournalStats& stats);
   /// Logs chunks the full queue turned away since the last report (on the writer thread, so
   /// `submit` never waits for a log sink).
   void reportTurnedAway();
