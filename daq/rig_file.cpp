@@ -143,7 +143,21 @@ FireLineConfig readFireLine(const JsonObjectReader& r) {
 RigLimits readLimits(const JsonObjectReader& r) {
   RigLimits l;
   l.maxReservoirPressureGaugePa = r.number("max_reservoir_pressure_gauge_Pa", 1e3, 2e7, "Pa");
-  l.armTimeoutS = r.number("arm_timeout_s", 1, 600, "s", 30);
+  l.armTimeoutS = r.number("arm_timeout_s", 1, 600, "s", l.armTimeoutS);
+  l.misfireWindowS = r.number("misfire_window_s", 0.005, 2, "s", l.misfireWindowS);
+  l.baselineS = r.number("baseline_s", 0.02, 10, "s", l.baselineS);
+  l.reservoirPressureTolerance =
+      r.number("reservoir_pressure_tolerance", 0.001, 0.5, "", l.reservoirPressureTolerance);
+  l.zeroOffsetMaxPressurePa =
+      r.number("zero_offset_max_pressure_Pa", 1, 1e6, "Pa", l.zeroOffsetMaxPressurePa);
+  l.zeroOffsetMaxAccelerationMS2 = r.number("zero_offset_max_acceleration_m_s2", 0.01, 1e4, "m/s^2",
+                                            l.zeroOffsetMaxAccelerationMS2);
+  l.noiseMaxPressurePa = r.number("noise_max_pressure_Pa", 0.1, 1e6, "Pa", l.noiseMaxPressurePa);
+  l.noiseMaxAccelerationMS2 =
+      r.number("noise_max_acceleration_m_s2", 0.001, 1e4, "m/s^2", l.noiseMaxAccelerationMS2);
+  l.minFreeDiskBytes = r.number("min_free_disk_bytes", 0, 1e15, "bytes", l.minFreeDiskBytes);
+  l.calibrationWarningDays =
+      r.number("calibration_warning_days", 0, 3650, "days", l.calibrationWarningDays);
   r.finish();
   return l;
 }
@@ -204,6 +218,19 @@ void checkSensors(const std::vector<SensorRecord>& sensors) {
   }
 }
 
+/// A misfire can only be told from a late rupture if the post-trigger outlasts the pulse and
+/// the misfire window.
+void checkTiming(const RigFile& rig) {
+  if (rig.limits.misfireWindowS + rig.fire.pulseS >= rig.ai.posttriggerS) {
+    throw InputError("limits.misfire_window_s",
+                     "misfire window " + std::to_string(rig.limits.misfireWindowS) +
+                         " s plus the fire pulse " + std::to_string(rig.fire.pulseS) +
+                         " s must be shorter than ai.posttrigger_s = " +
+                         std::to_string(rig.ai.posttriggerS) + " s",
+                     "shorten the window or lengthen the post-trigger");
+  }
+}
+
 }  // namespace
 
 const char* toString(BackendKind kind) {
@@ -256,6 +283,7 @@ RigFile parseRigFile(const json& document, const std::string& sourceName,
   root.finish();
   checkSensors(rig.sensors);
   checkChannels(rig);
+  checkTiming(rig);
   return rig;
 }
 
@@ -314,14 +342,19 @@ int analogInputSubdevice(const RigFile& rig, const DeviceInfo& device) {
 }
 
 ScanSetup negotiateScan(Backend& backend, const RigFile& rig) {
+  return negotiateScan(backend, rig, rig.ai.pretriggerS + rig.ai.posttriggerS);
+}
+
+ScanSetup negotiateScan(Backend& backend, const RigFile& rig, double durationS) {
   ScanRequest request = scanRequestOf(rig, analogInputSubdevice(rig, backend.describe()));
+  request.scanCount = scansFor(durationS, rig.ai.scanRateHz);
   ScanSetup setup = backend.setupScan(request);
   if (setup.grantedPeriodNs != request.scanPeriodNs) {
     log::get("daq")->warn("{} grants {:.1f} Hz for the requested {:.1f} Hz; using {:.1f} Hz",
                           rig.ai.device, setup.grantedRateHz(), setup.requestedRateHz(),
                           setup.grantedRateHz());
     request.scanPeriodNs = setup.grantedPeriodNs;
-    request.scanCount = scansFor(rig.ai.pretriggerS + rig.ai.posttriggerS, setup.grantedRateHz());
+    request.scanCount = scansFor(durationS, setup.grantedRateHz());
     const std::uint64_t asked = setup.requestedPeriodNs;
     setup = backend.setupScan(request);
     setup.requestedPeriodNs = asked;

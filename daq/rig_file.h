@@ -42,10 +42,23 @@ struct FireLineConfig {
   double pulseS = 0.05;  ///< how long the line is held active
 };
 
-/// What the rig may be asked to do.
+/// What the rig may be asked to do, and what the pre-arm checklist accepts.
 struct RigLimits {
   double maxReservoirPressureGaugePa = 0;
-  double armTimeoutS = 30;
+  double armTimeoutS = 30;  ///< Armed falls back to Ready after this long without a fire
+  /// No rupture seen (P2 rise or P1 fall) this long after the fire: a misfire.
+  double misfireWindowS = 0.1;
+  double baselineS = 0.2;  ///< the checklist's short acquisition before arming
+  /// P1 within ± this fraction of the setpoint passes; within twice it warns; else fails.
+  double reservoirPressureTolerance = 0.03;
+  /// |mean| of P2 (bag, at rest: ambient) and of the accelerometer over the baseline.
+  double zeroOffsetMaxPressurePa = 3447.38;       ///< 0.5 psi
+  double zeroOffsetMaxAccelerationMS2 = 19.6133;  ///< 2 g
+  /// RMS noise over the baseline: above this warns, above three times it fails.
+  double noiseMaxPressurePa = 689.476;       ///< 0.1 psi
+  double noiseMaxAccelerationMS2 = 4.90333;  ///< 0.5 g
+  double minFreeDiskBytes = 100e6;           ///< below this the storage check fails
+  double calibrationWarningDays = 30;        ///< a sensor due this soon warns
 };
 
 struct RigFile {
@@ -85,6 +98,8 @@ int analogInputSubdevice(const RigFile& rig, const DeviceInfo& device);
 /// AT-A2150C gives 5512.4 Hz for 5 kHz), the scan count is recomputed at the granted rate so the
 /// pre- and post-trigger periods keep their lengths in seconds, and the grant is logged.
 ScanSetup negotiateScan(Backend& backend, const RigFile& rig);
+/// The same for a scan of `durationS` (the pre-arm checklist's short baseline).
+ScanSetup negotiateScan(Backend& backend, const RigFile& rig, double durationS);
 
 /// Whole scans covering `seconds` at `rateHz` (rounded up).
 std::uint64_t scansFor(double seconds, double rateHz);

@@ -183,7 +183,7 @@ TEST(RigFileShipped, SimulatedRig) {
   const SensorRecord& p1 = rig.sensorOf(channelNamed(rig, "P1"));
   EXPECT_EQ(p1.serial, "P1-21794");
   EXPECT_EQ(p1.calibrationDate, "2026-06-15");
-  EXPECT_EQ(p1.calibrationDueDate, "2027-06-15");
+  EXPECT_EQ(p1.calibrationDueDate, "2036-06-15");
   ASSERT_TRUE(rig.sim.is_object());
   EXPECT_EQ(rig.sim.at("case"), "bag_a_ats.case.json");
   // Relative paths in the rig file (sim.case) are taken from the rig file's own directory.
