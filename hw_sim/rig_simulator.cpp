@@ -227,7 +227,7 @@ struct RigSimulator::Physics {
   std::vector<SignalValues> afterRupture;  ///< row n: scan ruptureScan + n
 
   const SignalValues& at(std::uint64_t scan, const std::optional<std::uint64_t>& rupture) const {
-    if (!rupture || scan < *rupture) {
+    if (!rupture || scan < *rupture || afterRupture.empty()) {
       return beforeRupture;
     }
     const std::uint64_t n = std::min<std::uint64_t>(scan - *rupture, afterRupture.size() - 1);
@@ -243,15 +243,14 @@ RigSimulator::RigSimulator(RigConfig config, std::vector<AdcInput> inputs, doubl
   if (!(scanRateHz_ > 0)) {
     throw std::invalid_argument("RigSimulator: the scan rate must be > 0");
   }
-  const auto substeps = static_cast<std::size_t>(std::ceil(kMinTraceRateHz / scanRateHz_));
-  truth_ = drawTruth(config_, scanRateHz_ * static_cast<double>(substeps), rng_);
+  substeps_ = static_cast<std::size_t>(std::ceil(kMinTraceRateHz / scanRateHz_));
+  truth_ = drawTruth(config_, scanRateHz_ * static_cast<double>(substeps_), rng_);
   auto physics = std::make_shared<Physics>();
   // Before rupture the reservoir holds its fill pressure, the bag is at ambient, nothing moves.
   physics->beforeRupture[indexOf(Signal::ReservoirPressure)] =
       truth_.deployment.source == model::Source::Reservoir
           ? truth_.deployment.reservoir.pressureGaugePa
           : 0.0;
-  physics->afterRupture = traceAfterRupture(truth_.deployment, config_, substeps);
   physics_ = std::move(physics);
 
   const SensorFaults& faults = config_.faults;
@@ -291,10 +290,16 @@ void RigSimulator::setFireLine(bool active) {
   }
   // The plunger is triggered by the first activation; dropping the line later does not stop it.
   fireScan_ = scan_;
-  if (!config_.faults.misfire) {
-    ruptureScan_ =
-        scan_ + static_cast<std::uint64_t>(std::llround(truth_.plungerDelayS * scanRateHz_));
+  if (config_.faults.misfire) {
+    return;
   }
+  ruptureScan_ =
+      scan_ + static_cast<std::uint64_t>(std::llround(truth_.plungerDelayS * scanRateHz_));
+  // The deployment is run now, not at construction: a shot never fired (the checklist's
+  // baseline, an abort, a misfire) costs no model run.
+  auto physics = std::make_shared<Physics>(*physics_);
+  physics->afterRupture = traceAfterRupture(truth_.deployment, config_, substeps_);
+  physics_ = std::move(physics);
 }
 
 std::optional<std::uint64_t> RigSimulator::ruptureScan() const {

@@ -75,7 +75,7 @@ class RigSimulator {
   /// Sets the fire line; the rig sees it from the next scan generated on: called when
   /// scansGenerated() = k, scan k is the first with the loop-back high (or low), and the first
   /// activation makes fireScan() = k. The plunger fires on that first activation; dropping the
-  /// line afterwards does not stop it.
+  /// line afterwards does not stop it. The deployment is computed then (about a millisecond).
   void setFireLine(bool active);
 
   /// Generates the next `scans` scans as raw ADC counts, interleaved in input order.
@@ -119,6 +119,7 @@ class RigSimulator {
   std::mt19937_64 rng_;
   ShotTruth truth_;
   std::shared_ptr<const Physics> physics_;
+  std::size_t substeps_ = 1;  ///< trace samples per scan (the trace runs at ≥ 10 kHz)
   std::vector<Channel> channels_;
   std::uint64_t scan_ = 0;
   bool fireActive_ = false;
