@@ -46,6 +46,7 @@ add_subdirectory(daq)
 add_subdirectory(hw_sim)
 add_subdirectory(db)
 add_subdirectory(analysis)
+add_subdirectory(rig)
 add_subdirectory(cli)
 
 if(ATS_BUILD_TESTS OR ATS_BUILD_BENCHMARKS)

@@ -43,7 +43,7 @@ TEST(AcquisitionJournal, EveryAcquiredScanIsJournaledAndFinalized) {
       static_cast<std::int64_t>(daq::scansFor(rig.ai.pretriggerS, header.sampleRateHz));
   RunRecord record;
   record.header = header;
-  record.channels = test::channelRecordsOf(rig, scaling);
+  record.channels = rig::channelRecordsOf(rig, scaling);
   record.id = store.beginRun(header, record.channels);
 
   Journal journal(path, record.id, setup.channelCount());

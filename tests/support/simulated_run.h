@@ -13,37 +13,10 @@
 #include "db/run_record.h"
 #include "hw_sim/sim_backend.h"
 #include "hw_sim/sim_settings.h"
+#include "rig/run_channels.h"
 #include "tests/support/cases.h"
 
 namespace ats::test {
-
-/// The database's channel records (scaling, no samples) of a scan's channel list.
-inline std::vector<db::ChannelRecord> channelRecordsOf(
-    const daq::RigFile& rig, const std::vector<daq::ChannelScaling>& scaling) {
-  std::vector<db::ChannelRecord> channels;
-  for (std::size_t i = 0; i < scaling.size(); ++i) {
-    const auto& s = scaling[i];
-    db::ChannelRecord c;
-    c.name = s.name;
-    c.role = daq::toString(s.role);
-    c.quantity = daq::toString(daq::quantityOf(s.role));
-    c.unit = daq::siUnit(daq::quantityOf(s.role));
-    c.sensorSerial = rig.channels[i].sensorSerial;
-    c.scaling.maxdata = s.maxdata;
-    c.scaling.rangeMinV = s.range.minV;
-    c.scaling.rangeMaxV = s.range.maxV;
-    for (std::size_t k = 0; k < 4; ++k)
-      c.scaling.polynomial[k] = s.toVolts.coefficients[k];
-    c.scaling.polynomialOrigin = s.toVolts.expansionOrigin;
-    c.scaling.polynomialOrder = s.toVolts.order;
-    c.scaling.softCalibrated = s.softCalibrated;
-    c.scaling.sensitivityVPerSi = s.sensor.sensitivityVPerSi;
-    c.scaling.offsetV = s.sensor.offsetV;
-    c.scaling.invert = s.sensor.invert;
-    channels.push_back(c);
-  }
-  return channels;
-}
 
 /// One complete simulated shot of config/sim.rig.json (fast pace), fired after the
 /// pre-trigger, as a finished RunRecord (status complete, not stored).
@@ -83,13 +56,8 @@ inline db::RunRecord simulatedRun(std::uint64_t seed) {
   if (fire.fireScan())
     run.fireScan = static_cast<std::int64_t>(*fire.fireScan());
   run.fireScanSource = daq::toString(fire.source());
-  run.channels = channelRecordsOf(rig, scaling);
-  const auto& raw = acquisition.record();
-  const std::size_t n = setup.channelCount();
-  for (std::size_t c = 0; c < n; ++c) {
-    for (std::size_t s = 0; s < raw.size() / n; ++s)
-      run.channels[c].raw.push_back(raw[s * n + c]);
-  }
+  run.channels = rig::channelRecordsOf(rig, scaling);
+  rig::fillRaw(run.channels, acquisition.record());
   return run;
 }
 

@@ -1,0 +1,10 @@
+add_library(ats_rig
+  checklist.cpp
+  rupture_detector.cpp
+  run_channels.cpp
+  shot_setup.cpp
+  storage_probe.cpp
+)
+target_include_directories(ats_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(ats_rig PUBLIC ats_daq ats_db ats_analysis ats_model
+                              PRIVATE ats_warnings)
