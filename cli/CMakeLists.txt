@@ -7,6 +7,7 @@ add_executable(ats
   calibrate_command.cpp
   daq_command.cpp
   output_file.cpp
+  report_command.cpp
   runs_command.cpp
   simulate_command.cpp
   tank_command.cpp
@@ -14,7 +15,8 @@ add_executable(ats
 )
 target_include_directories(ats PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(ats PRIVATE ATS_DEFAULT_RIG_FILE="${ATS_CONFIG_DIR}/sim.rig.json"
-                                      ATS_DEFAULT_CASE_FILE="${ATS_CONFIG_DIR}/bag_a_ats.case.json")
-target_link_libraries(ats PRIVATE ats_model ats_daq ats_daq_comedi ats_hw_sim ats_db ats_analysis
+                                      ATS_DEFAULT_CASE_FILE="${ATS_CONFIG_DIR}/bag_a_ats.case.json"
+                                      ATS_DEFAULT_SETUP_FILE="${ATS_CONFIG_DIR}/bag_a_ats.setup.json")
+target_link_libraries(ats PRIVATE ats_model ats_daq ats_daq_comedi ats_hw_sim ats_db ats_analysis ats_rig
                                   CLI11::CLI11
                                   ats_warnings)

@@ -14,37 +14,12 @@
 #include "model/case_file.h"
 #include "model/error.h"
 #include "model/units.h"
+#include "rig/shot_products.h"
 
 namespace ats::cli {
 namespace {
 
 using nlohmann::json;
-
-/// A stored run's channels by role, in engineering units, as the analysis takes them.
-analysis::ShotData shotDataOf(const db::RunRecord& run) {
-  analysis::ShotData shot;
-  shot.sampleRateHz = run.header.sampleRateHz;
-  shot.pretriggerScans =
-      static_cast<std::size_t>(std::max<std::int64_t>(0, run.header.pretriggerScans));
-  if (run.fireScan)
-    shot.fireScan = static_cast<std::size_t>(*run.fireScan);
-  const auto valuesOf = [&](const char* role) {
-    std::vector<double> values;
-    for (const auto& c : run.channels) {
-      if (c.role != role)
-        continue;
-      values.resize(c.size());
-      for (std::size_t i = 0; i < c.size(); ++i)
-        values[i] = c.engineering(i);
-    }
-    return values;
-  };
-  shot.reservoirPressurePa = valuesOf("reservoir_pressure");
-  shot.bagPressurePa = valuesOf("bag_pressure");
-  shot.accelerationMS2 = valuesOf("target_acceleration");
-  shot.targetMassKg = run.header.setup.value("/target/mass_kg"_json_pointer, 0.0);
-  return shot;
-}
 
 struct AnalyzeOptions {
   std::string dbPath;
@@ -82,7 +57,7 @@ json ratingJson(const analysis::Iso18571Rating& r) {
 void runAnalyze(const AnalyzeOptions& o) {
   const db::RunRecord run = loadRun(o.dbPath, o.run);
   const analysis::ShotAnalysis shot =
-      analysis::analyzeShot(shotDataOf(run), analysisOptions(o.cfc, o.variant));
+      analysis::analyzeShot(rig::shotDataOf(run), analysisOptions(o.cfc, o.variant));
   const model::Case deployment = analysis::caseForShot(
       model::loadCase(o.casePath), run.header.setup, shot.metrics.reservoirPressureAtT0Pa);
   const analysis::Prediction prediction = analysis::predictShot(deployment, shot);
@@ -126,7 +101,7 @@ void runFit(const FitCommandOptions& o) {
   std::vector<analysis::ShotAnalysis> shots;
   for (const std::int64_t id : o.runs) {
     const db::RunRecord run = loadRun(o.dbPath, id);
-    shots.push_back(analysis::analyzeShot(shotDataOf(run), analysisOptions(o.cfc, "j211")));
+    shots.push_back(analysis::analyzeShot(rig::shotDataOf(run), analysisOptions(o.cfc, "j211")));
     deployments.push_back(analysis::caseForShot(base, run.header.setup,
                                                 shots.back().metrics.reservoirPressureAtT0Pa));
   }

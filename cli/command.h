@@ -24,6 +24,9 @@ std::vector<Command> addRunsCommands(CLI::App& app);
 /// `ats analyze` and `ats fit`.
 std::vector<Command> addAnalysisCommands(CLI::App& app);
 
+/// `ats report RUN`: the HTML report of a stored run.
+Command addReportCommand(CLI::App& app);
+
 /// The rig file used when none is given: the simulated rig shipped in config/.
 inline constexpr const char* kDefaultRigFile = ATS_DEFAULT_RIG_FILE;
 /// The case model predictions start from when none is given: the calibrated Bag A ATS case.

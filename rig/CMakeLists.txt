@@ -1,7 +1,9 @@
 add_library(ats_rig
   checklist.cpp
+  report.cpp
   rupture_detector.cpp
   run_channels.cpp
+  shot_products.cpp
   shot_setup.cpp
   storage_probe.cpp
 )

@@ -21,3 +21,8 @@ target_include_directories(analysis_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(analysis_bench PRIVATE ATS_CONFIG_DIR="${ATS_CONFIG_DIR}")
 target_link_libraries(analysis_bench PRIVATE ats_analysis ats_daq ats_hw_sim benchmark::benchmark
                                              ats_warnings)
+
+add_executable(rig_bench rig_bench.cpp)
+target_include_directories(rig_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(rig_bench PRIVATE ATS_CONFIG_DIR="${ATS_CONFIG_DIR}")
+target_link_libraries(rig_bench PRIVATE ats_rig ats_hw_sim benchmark::benchmark ats_warnings)
