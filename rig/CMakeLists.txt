@@ -3,6 +3,7 @@ add_library(ats_rig
   report.cpp
   rupture_detector.cpp
   run_channels.cpp
+  shot_controller.cpp
   shot_products.cpp
   shot_setup.cpp
   storage_probe.cpp
