@@ -9,6 +9,7 @@ add_executable(ats
   output_file.cpp
   report_command.cpp
   runs_command.cpp
+  shot_command.cpp
   simulate_command.cpp
   tank_command.cpp
   table.cpp

@@ -6,18 +6,27 @@
 
 namespace ats::cli {
 
-std::unique_ptr<daq::Backend> makeBackend(const daq::RigFile& rig) {
+Hardware makeHardware(const daq::RigFile& rig) {
+  Hardware hardware;
   switch (rig.backend) {
     case daq::BackendKind::Comedi: {
       daq::ComediBackend::Options options;
       options.aiDevice = rig.ai.device;
       options.bufferBytes = rig.ai.bufferBytes;
-      return std::make_unique<daq::ComediBackend>(options);
+      hardware.backend = std::make_unique<daq::ComediBackend>(options);
+      break;
     }
-    case daq::BackendKind::Sim:
-      return std::make_unique<hw_sim::SimBackend>(rig, hw_sim::parseSimSettings(rig));
+    case daq::BackendKind::Sim: {
+      auto sim = std::make_unique<hw_sim::SimBackend>(rig, hw_sim::parseSimSettings(rig));
+      hw_sim::SimBackend* simulated = sim.get();
+      hardware.prepareRig = [simulated](const rig::ShotSetup&, const model::Case& shot) {
+        simulated->setNominalCase(shot);
+      };
+      hardware.backend = std::move(sim);
+      break;
+    }
   }
-  return nullptr;
+  return hardware;
 }
 
 }  // namespace ats::cli

@@ -24,6 +24,8 @@ std::vector<Command> addRunsCommands(CLI::App& app);
 /// `ats analyze` and `ats fit`.
 std::vector<Command> addAnalysisCommands(CLI::App& app);
 
+/// `ats shot`: one complete shot (CLI.md).
+Command addShotCommand(CLI::App& app);
 /// `ats report RUN`: the HTML report of a stored run.
 Command addReportCommand(CLI::App& app);
 
@@ -31,5 +33,7 @@ Command addReportCommand(CLI::App& app);
 inline constexpr const char* kDefaultRigFile = ATS_DEFAULT_RIG_FILE;
 /// The case model predictions start from when none is given: the calibrated Bag A ATS case.
 inline constexpr const char* kDefaultCaseFile = ATS_DEFAULT_CASE_FILE;
+/// The setup `ats shot` fires when none is given: the calibrated Bag A shot on the default rig.
+inline constexpr const char* kDefaultSetupFile = ATS_DEFAULT_SETUP_FILE;
 
 }  // namespace ats::cli

@@ -25,7 +25,7 @@ struct DaqInfo {
 DaqInfo inspect(const std::string& rigPath) {
   DaqInfo info;
   info.rig = daq::loadRigFile(rigPath);
-  const auto backend = makeBackend(info.rig);
+  const auto backend = makeHardware(info.rig).backend;
   info.device = backend->describe();
   info.setup = daq::negotiateScan(*backend, info.rig);
   backend->configureFireLine(info.rig.fire.line);

@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
       ats::cli::addTankCommand(app),
       ats::cli::addCalibrateCommand(app),
       ats::cli::addDaqCommand(app),
+      ats::cli::addShotCommand(app),
       ats::cli::addReportCommand(app),
   };
   for (auto& command : ats::cli::addRunsCommands(app))

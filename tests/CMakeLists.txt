@@ -48,7 +48,7 @@ if(ATS_BUILD_TESTS)
   ats_add_test(rig shot_setup checklist shot_products report rupture_detector shot_controller
                shot_property)
   target_link_libraries(rig_tests PRIVATE ats_rig ats_hw_sim)
-  ats_add_test(cli cli)
+  ats_add_test(cli cli shot_cli)
   target_link_libraries(cli_tests PRIVATE ats_db ats_daq ats_hw_sim ats_rig)
   target_compile_definitions(cli_tests PRIVATE ATS_CLI="$<TARGET_FILE:ats>"
                                                ATS_STANDIN_DIR="${ATS_STANDIN_DIR}")
