@@ -1,4 +1,4 @@
-#include "checklist.h"
+#include "rig/checklist.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "shot_setup.h"
+#include "rig/shot_setup.h"
 
 #include <algorithm>
 #include <array>

@@ -5,9 +5,9 @@
 #include <filesystem>
 #include <system_error>
 
-#include "checklist.h"
 #include "db/database.h"
 #include "db/sqlite.h"
+#include "rig/checklist.h"
 
 namespace ats::rig {
 namespace {
