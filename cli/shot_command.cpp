@@ -108,7 +108,8 @@ daq::RigFile rigFor(const ShotOptions& o, const rig::ShotSetup& setup) {
   return rig;
 }
 
-void requireValid(const rig::ShotSetup& setup, const daq::RigFile& rig) {
+void requireValid(const rig::ShotSetup& setup, const daq::RigFile& rig,
+                  const std::string& setupPath) {
   const auto problems = rig::validateSetup(setup, rig.limits);
   if (problems.empty())
     return;
@@ -116,8 +117,7 @@ void requireValid(const rig::ShotSetup& setup, const daq::RigFile& rig) {
   for (const auto& p : problems)
     all += (all.empty() ? "" : "; ") + p.field + ": " + p.message;
   throw InputError("setup." + problems.front().field, all,
-                   "correct the setup file (" + rig::setupJson(setup).value("rig", "") +
-                       ") or the options and run again");
+                   "correct the setup file (" + setupPath + ") or the options and run again");
 }
 
 /// The checklist on stderr: one line per item, state first, then what was measured.
@@ -188,7 +188,7 @@ void runShot(const ShotOptions& o) {
   if (setup.operatorName.empty())
     setup.operatorName = loginName();
   const daq::RigFile rig = rigFor(o, setup);
-  requireValid(setup, rig);
+  requireValid(setup, rig, o.setupPath);
 
   const std::string dbPath = o.dbPath.empty() ? db::Database::defaultPath() : o.dbPath;
   if (const fs::path parent = fs::path(dbPath).parent_path(); !parent.empty())
@@ -235,7 +235,9 @@ void runShot(const ShotOptions& o) {
   if (controller.record() && !controller.recordStored()) {
     const std::string saved = unsavedExport(*controller.record());
     throw Error(controller.message() + "; the run was exported to " + saved,
-                "free disk space, then `ats runs import " + saved + "`");
+                "free disk space, then `ats runs import " + saved + "` (run " +
+                    std::to_string(controller.record()->id) +
+                    " in the database keeps only what was journaled, marked interrupted)");
   }
   if (controller.record()) {
     if (o.json) {

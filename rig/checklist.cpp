@@ -270,8 +270,18 @@ CheckItem checkCalibration(const CheckInputs& in) {
   const double warningDays = in.rig->limits.calibrationWarningDays;
   std::vector<std::string> values;
   for (const daq::ChannelConfig& channel : in.rig->channels) {
-    if (channel.sensorSerial.empty())
+    const bool measures =
+        channel.role != daq::ChannelRole::FireLoopback && channel.role != daq::ChannelRole::Spare;
+    if (channel.sensorSerial.empty() && !measures)
       continue;  // the fire loop-back and spare inputs have no transducer
+    if (channel.sensorSerial.empty()) {
+      values.push_back(channel.name + " no sensor");
+      flag(item, CheckState::Fail,
+           channel.name + " (" + daq::toString(channel.role) +
+               ") has no sensor: its volts cannot be read as a pressure or an acceleration; "
+               "give the channel its sensor's serial in the rig file");
+      continue;
+    }
     const std::string who = channel.name + " sensor " + channel.sensorSerial;
     const auto sensor =
         std::find_if(in.rig->sensors.begin(), in.rig->sensors.end(),

@@ -12,6 +12,7 @@
 #include "model/error.h"
 #include "model/units.h"
 #include "rig/shot_products.h"
+#include "rig/shot_setup.h"
 
 namespace ats::rig {
 namespace {
@@ -71,18 +72,10 @@ std::string significant(double value, int digits) {
   return buffer;
 }
 
-// Lab units first, SI beside them (conversions from model/units.h only).
-std::string pressureText(double pa) {
-  return fixed(units::paToPsi(pa), 2) + " psig (" + fixed(pa / 1e3, 1) + " kPa)";
-}
+// Lab units first, SI beside them: pressure, acceleration and length as everywhere
+// (rig/shot_setup.h); velocity as the result tables show it.
 std::string velocityText(double mps) {
   return fixed(units::mPerSToFtPerS(mps), 2) + " ft/s (" + fixed(mps, 3) + " m/s)";
-}
-std::string accelerationText(double mps2) {
-  return fixed(units::mPerS2ToG(mps2), 1) + " g (" + fixed(mps2, 0) + " m/s²)";
-}
-std::string lengthText(double m) {
-  return fixed(m / units::kMetrePerInch, 2) + " in (" + fixed(m * 1e3, 1) + " mm)";
 }
 std::string msText(double s) {
   return fixed(s * 1e3, 2) + " ms";
@@ -477,9 +470,10 @@ void setupSection(std::ostringstream& out, const db::RunRecord& run) {
        [](double v) { return fixed(v * 1e6, 1) + " mm² (" + significant(v, 4) + " m²)"; }},
       {"/target/name", "target", nullptr},
       {"/target/mass_kg", "target mass", [](double v) { return fixed(v, 2) + " kg"; }},
-      {"/target/standoff_m", "standoff", lengthText},
-      {"/reservoir/pressure_gauge_Pa", "reservoir setpoint", pressureText},
-      {"/reservoir/orifice_diameter_m", "orifice diameter", lengthText},
+      {"/target/standoff_m", "standoff", [](double v) { return lengthText(v); }},
+      {"/reservoir/pressure_gauge_Pa", "reservoir setpoint",
+       [](double v) { return pressureText(v); }},
+      {"/reservoir/orifice_diameter_m", "orifice diameter", [](double v) { return lengthText(v); }},
       {"/reservoir/volume_m3", "reservoir volume",
        [](double v) { return fixed(v * 1e3, 2) + " L (" + significant(v, 4) + " m³)"; }},
       {"/reservoir/temperature_K", "reservoir temperature",

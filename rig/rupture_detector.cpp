@@ -20,7 +20,9 @@ const ChannelBaseline* baselineOf(const std::vector<ChannelBaseline>& baseline,
 }  // namespace
 
 RuptureDetector::RuptureDetector(const std::vector<daq::ChannelScaling>& scaling,
-                                 const std::vector<ChannelBaseline>& baseline) {
+                                 const std::vector<ChannelBaseline>& baseline,
+                                 std::uint64_t fromScan, std::uint64_t sustainScans)
+    : fromScan_(fromScan), sustainScans_(std::max<std::uint64_t>(1, sustainScans)) {
   for (std::size_t i = 0; i < scaling.size(); ++i) {
     const daq::ChannelRole role = scaling[i].role;
     if (role != daq::ChannelRole::ReservoirPressure && role != daq::ChannelRole::BagPressure)
@@ -48,11 +50,16 @@ void RuptureDetector::feed(const daq::Chunk& chunk) noexcept {
   if (ruptureScan_.load(std::memory_order_relaxed) != kNone)
     return;
   for (std::size_t s = 0; s < chunk.scans; ++s) {
-    const std::uint32_t* scan = chunk.samples + s * chunk.channels;
-    for (const Watched& w : watched_) {
-      const double value = w.scaling.engineering(scan[w.index]);
-      if (w.rising ? value > w.threshold : value < w.threshold) {
-        ruptureScan_.store(chunk.firstScan + s, std::memory_order_release);
+    const std::uint64_t scan = chunk.firstScan + s;
+    if (scan < fromScan_)
+      continue;
+    const std::uint32_t* samples = chunk.samples + s * chunk.channels;
+    for (Watched& w : watched_) {
+      const double value = w.scaling.engineering(samples[w.index]);
+      const bool beyond = w.rising ? value > w.threshold : value < w.threshold;
+      w.run = beyond ? w.run + 1 : 0;
+      if (w.run == sustainScans_) {
+        ruptureScan_.store(scan + 1 - sustainScans_, std::memory_order_release);
         return;
       }
     }

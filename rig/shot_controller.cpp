@@ -20,9 +20,18 @@ using Clock = std::chrono::steady_clock;
 
 /// How long an abort or a fault waits for the acquisition thread to drive the line safe and end
 /// (it checks every read timeout, 20 ms by default).
+constexpr double kStopTimeoutS = 5;
 constexpr auto kStopTimeout = std::chrono::seconds(5);
+/// Writes of the safe level tried before the line is declared stuck (a transient driver error
+/// must not leave it high).
+constexpr int kSafeLineAttempts = 3;
+/// A rupture shows for at least this long (a glitch on one scan is not one).
+constexpr double kRuptureSustainS = 0.001;
 /// No scan for this long while the shot runs: the device has stalled.
 constexpr auto kStallTimeout = std::chrono::seconds(2);
+constexpr const char* kVentHint =
+    "do not approach the rig or open the reservoir: vent it through the bleed valve, then check "
+    "the plunger and its gas supply";
 /// Bytes a shot writes per sample: the journal's copy and the finalized BLOB.
 constexpr std::uint64_t kStoredBytesPerSample = 2 * sizeof(std::uint32_t);
 
@@ -113,6 +122,7 @@ struct ShotController::Shot {
   bool misfire = false;
   bool aborted = false;
   bool finalized = false;
+  bool eventsNoted = false;
   std::uint64_t lastScans = 0;
   Clock::time_point lastProgress{};
 };
@@ -126,7 +136,7 @@ ShotController::ShotController(daq::Backend& backend, daq::RigFile rig, Controll
 }
 
 ShotController::~ShotController() {
-  if (acquisition_ && !acquisition_->finished())
+  if ((acquisition_ && !acquisition_->finished()) || (shot_ && !shot_->finalized))
     abort("the controller was closed during the shot");
   makeLineSafe();
   acquisition_.reset();  // before the journal its chunk callback feeds
@@ -138,7 +148,7 @@ bool ShotController::recordStored() const {
 
 bool ShotController::terminal() const {
   const ShotState s = state();
-  return s == ShotState::Done || s == ShotState::Safe;
+  return s == ShotState::Done || s == ShotState::Safe || s == ShotState::Fault;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -165,7 +175,8 @@ CommandResult ShotController::setSetup(ShotSetup setup) {
 CommandResult ShotController::check() {
   const ShotState s = state();
   if (s != ShotState::Idle && s != ShotState::Ready)
-    return refuse("check", std::string("checking starts from Idle or Ready, not ") + toString(s));
+    return refuse("check", std::string("checking starts from Idle or Ready, not ") + toString(s) +
+                               (terminal() ? ": reset first" : ": abort the shot first"));
   if (!setupGiven_)
     return refuse("check", "there is no setup: enter one first");
   checklist_ = {};
@@ -187,6 +198,10 @@ CommandResult ShotController::acknowledgeWarnings(const std::string& by) {
 }
 
 CommandResult ShotController::arm() {
+  if (abortRequested_.load()) {
+    abort("abort requested");
+    return refuse("arm", "an abort was requested");
+  }
   if (state() != ShotState::Ready)
     return refuse("arm", std::string("arming needs Ready, not ") + toString(state()));
   if (checklist_.blocksArming())
@@ -202,12 +217,16 @@ CommandResult ShotController::arm() {
 
 CommandResult ShotController::disarm() {
   if (state() != ShotState::Armed)
-    return refuse("disarm", "the rig is not armed");
+    return refuse("disarm", std::string("the rig is not armed (") + toString(state()) + ")");
   enter(ShotState::Ready, "disarmed");
   return {true, {}};
 }
 
 CommandResult ShotController::fire() {
+  if (abortRequested_.load()) {
+    abort("abort requested");
+    return refuse("fire", "an abort was requested");
+  }
   if (state() != ShotState::Armed)
     return refuse("fire", std::string("firing needs the rig armed, not ") + toString(state()));
   if (armTimedOut()) {
@@ -222,7 +241,13 @@ CommandResult ShotController::fire() {
 
 CommandResult ShotController::reset() {
   if (!terminal())
-    return refuse("reset", "reset follows Done or Safe");
+    return refuse("reset", std::string("the shot is still in ") + toString(state()) +
+                               ": abort it first, then reset");
+  if (state() == ShotState::Fault && !makeLineSafe())
+    return refuse("reset", "the fire line still cannot be driven low: " + hint_);
+  if (record_ && !recordStored())
+    return refuse("reset", "run " + std::to_string(*runId_) +
+                               " is not stored yet: retry storing it, or save it elsewhere first");
   acquisition_.reset();
   shot_.reset();
   checklist_ = {};
@@ -247,8 +272,9 @@ void ShotController::abort(const std::string& reason) {
 void ShotController::abortNow(const std::string& reason) {
   const ShotState s = state();
   event("abort", reason);
-  if (s == ShotState::Done || s == ShotState::Safe) {
-    makeLineSafe();
+  if (terminal()) {
+    if (!makeLineSafe())
+      lineStuck(true);
     return;
   }
   outcome_ = ShotOutcome::Aborted;
@@ -258,10 +284,16 @@ void ShotController::abortNow(const std::string& reason) {
     endShot();
     return;
   }
-  stopAcquisition();
-  acquisition_.reset();
-  makeLineSafe();
-  enter(ShotState::Safe, "aborted: " + reason);
+  const bool stopped = stopAcquisition();
+  if (stopped)
+    acquisition_.reset();
+  if (!(stopped && makeLineSafe())) {
+    outcome_ = ShotOutcome::Fault;
+    lineStuck(stopped);
+    enter(ShotState::Fault, message_ + ": " + hint_);
+    return;
+  }
+  enter(ShotState::Safe, std::string("aborted in ") + toString(s) + ": " + reason);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -461,7 +493,8 @@ void ShotController::startShot() {
   shot_ = std::move(shot);
   shot_->journal =
       std::make_unique<db::Journal>(database_->path(), *runId_, scaling.size(), options_.journal);
-  shot_->detector = std::make_unique<RuptureDetector>(scaling, baseline_);
+  shot_->detector = std::make_unique<RuptureDetector>(scaling, baseline_, shot_->pretriggerScans,
+                                                      daq::scansFor(kRuptureSustainS, rate));
 
   daq::AcquisitionOptions options = options_.acquisition;
   db::Journal* journal = shot_->journal.get();
@@ -477,7 +510,12 @@ void ShotController::startShot() {
                                std::to_string(shot_->pretriggerScans) + "-scan pre-trigger");
   if (!acquisition_->scheduleFire(shot_->pretriggerScans, shot_->pulseScans))
     throw Error("scheduling the fire was refused", "report this: the acquisition had ended");
-  acquisition_->start();
+  try {
+    acquisition_->start();
+  } catch (...) {
+    acquisition_.reset();  // never started: nothing to stop, the line was never raised
+    throw;
+  }
 }
 
 void ShotController::pollShot() {
@@ -505,9 +543,7 @@ void ShotController::detectMisfire(const daq::FireRecord& fire) {
   message_ = "misfire: no rupture within " + seconds(rig_.limits.misfireWindowS) +
              " of the fire. The reservoir is still pressurized (about " +
              pressureText(setup_.reservoirPressureGaugePa) + ")";
-  hint_ =
-      "do not approach the rig or open the reservoir: vent it through the bleed valve, "
-      "then check the plunger and its gas supply";
+  hint_ = kVentHint;
   logger()->warn("{}: {}", message_, hint_);
   enter(ShotState::Misfire, message_ + ": " + hint_);
 }
@@ -527,17 +563,17 @@ void ShotController::watchForStall() {
   }
 }
 
-void ShotController::stopAcquisition() {
+/// Stops a running acquisition; false if its thread would not stop (then nothing may touch
+/// the backend, and the line's level is unknown).
+bool ShotController::stopAcquisition() {
   if (!acquisition_ || acquisition_->finished())
-    return;
+    return true;
   acquisition_->cancelFire();
   acquisition_->requestStop();
-  if (!acquisition_->wait(kStopTimeout)) {
-    logger()->critical(
-        "the acquisition thread did not stop within {} s: the fire line may be active; "
-        "disconnect the plunger supply",
-        std::chrono::duration_cast<std::chrono::seconds>(kStopTimeout).count());
-  }
+  if (acquisition_->wait(kStopTimeout))
+    return true;
+  logger()->critical("the acquisition thread did not stop within {}", seconds(kStopTimeoutS));
+  return false;
 }
 
 db::RunStatus ShotController::endStatus() const {
@@ -552,35 +588,58 @@ db::RunStatus ShotController::endStatus() const {
   return db::RunStatus::Complete;
 }
 
+/// The acquisition has ended (or an abort or a misfire ended it): its status from how.
 void ShotController::endShot() {
   if (shot_->finalized)
     return;
-  stopAcquisition();
-  shot_->journal->close();
-  makeLineSafe();
-  const daq::AcquisitionOutcome end = acquisition_->outcome();
-  const db::RunStatus status = endStatus();
-  if (status == db::RunStatus::Fault) {
-    message_ = end.message;
-    hint_ = end.hint;
-    event("fault", end.message + (end.hint.empty() ? "" : ": " + end.hint));
-  } else if (status == db::RunStatus::Misfire && !shot_->misfire) {
-    shot_->misfire = true;
-    message_ = "misfire: no rupture seen after the fire; the reservoir is still pressurized";
-    hint_ = "vent the reservoir through the bleed valve before approaching the rig";
-    logger()->warn("{}: {}", message_, hint_);
-    enter(ShotState::Misfire, message_ + ": " + hint_);
+  const bool fired = acquisition_ && acquisition_->fire().commanded;
+  db::RunStatus status = endStatus();
+  if (status == db::RunStatus::Misfire && !shot_->misfire) {
+    if (fired) {
+      shot_->misfire = true;
+      message_ = "misfire: no rupture seen after the fire; the reservoir is still pressurized";
+      hint_ = kVentHint;
+      logger()->warn("{}: {}", message_, hint_);
+      enter(ShotState::Misfire, message_ + ": " + hint_);
+    } else {
+      status = db::RunStatus::Fault;  // the line was never raised: nothing misfired
+    }
+  }
+  finishRun(status);
+}
+
+/// Every ending of a shot passes here once: the acquisition is stopped, the journal closed,
+/// the line made safe (a line that cannot be is a fault, whatever else happened), the record
+/// built and stored; a complete run is then analysed, predicted, rated and reported.
+void ShotController::finishRun(db::RunStatus status) {
+  const bool stopped = stopAcquisition();
+  if (shot_->journal)
+    shot_->journal->close();
+  const bool lineLow = stopped && makeLineSafe();
+  noteShotEvents();
+  if (!lineLow) {
+    status = db::RunStatus::Fault;
+    lineStuck(stopped);
+  } else if (status != db::RunStatus::Complete && firedWithoutRupture() && !shot_->misfire) {
+    hint_ += std::string(hint_.empty() ? "" : ". ") + kVentHint;
   }
   if (status == db::RunStatus::Complete)
     enter(ShotState::Finalizing, "storing and analysing the run");
   record_ = buildRecord(status);
-  if (status == db::RunStatus::Complete) {
-    products_ = computeProducts(*record_, shot_->shotCase, options_.analysis);
-    if (products_.analysis)
-      record_->t0Scan = static_cast<std::int64_t>(products_.analysis->t0.scan);
-  }
+  if (status == db::RunStatus::Complete)
+    analyse();
   if (!storeRecord())
     return;
+  enterFinalState(status, lineLow);
+  storeLateEvents();
+}
+
+void ShotController::enterFinalState(db::RunStatus status, bool lineLow) {
+  if (!lineLow) {
+    outcome_ = ShotOutcome::Fault;
+    enter(ShotState::Fault, message_ + ": " + hint_);
+    return;  // not Safe: the line's level is not known to be safe
+  }
   switch (status) {
     case db::RunStatus::Complete:
       if (abortRequested_.exchange(false)) {
@@ -589,27 +648,71 @@ void ShotController::endShot() {
               "aborted while finalizing: the run is stored, its analysis "
               "skipped (ats analyze " +
                   std::to_string(*runId_) + ")");
-        break;
+        return;
       }
       storeAndReport();
       outcome_ = ShotOutcome::Complete;
       enter(ShotState::Done, "run " + std::to_string(*runId_) + " stored and analysed");
-      break;
+      return;
     case db::RunStatus::Misfire:
       outcome_ = ShotOutcome::Misfire;
       enter(ShotState::Safe, "misfire stored: " + hint_);
-      break;
+      return;
     case db::RunStatus::Fault:
       outcome_ = ShotOutcome::Fault;
       enter(ShotState::Fault, message_);
-      enter(ShotState::Safe, "the data acquired before the fault are stored");
-      break;
+      enter(ShotState::Safe, "the fire line is low; the data acquired before the fault are stored");
+      return;
     default:
       outcome_ = ShotOutcome::Aborted;
       enter(ShotState::Safe, "aborted: the data acquired so far are stored");
-      break;
+      return;
   }
-  storeLateEvents();
+}
+
+/// The line could not be driven to its safe level (or the thread that owns it would not stop).
+void ShotController::lineStuck(bool stopped) {
+  message_ = stopped ? "the fire line could not be driven to its safe level"
+                     : "the acquisition thread would not stop: the fire line's level is unknown";
+  hint_ =
+      "do not approach the rig: disconnect the plunger's supply, then vent the reservoir "
+      "through the bleed valve";
+  logger()->critical("{}: {}", message_, hint_);
+  event("fault", message_ + ": " + hint_);
+}
+
+bool ShotController::firedWithoutRupture() const {
+  return acquisition_ && acquisition_->finished() && acquisition_->fire().commanded &&
+         !shot_->detector->ruptureScan();
+}
+
+/// What the acquisition and the journal ended with, as events (once per shot).
+void ShotController::noteShotEvents() {
+  if (shot_->eventsNoted || !acquisition_ || !acquisition_->finished())
+    return;
+  shot_->eventsNoted = true;
+  const daq::AcquisitionOutcome end = acquisition_->outcome();
+  if (end.end != daq::AcquisitionEnd::Completed && end.end != daq::AcquisitionEnd::Stopped)
+    event("acquisition", end.message + (end.hint.empty() ? "" : ": " + end.hint));
+  const db::JournalStats journal = shot_->journal->stats();
+  if (journal.failed)
+    event("journal", "the journal failed (" + journal.failureMessage +
+                         "): the scans were kept in memory and are stored now");
+  if (const auto rupture = shot_->detector->ruptureScan())
+    event("rupture", "rupture seen in P1/P2", static_cast<std::int64_t>(*rupture));
+}
+
+/// The products of a complete run; whatever fails here is a problem of the products, never of
+/// the stored data.
+void ShotController::analyse() {
+  try {
+    products_ = computeProducts(*record_, shot_->shotCase, options_.analysis);
+    if (products_.analysis)
+      record_->t0Scan = static_cast<std::int64_t>(products_.analysis->t0.scan);
+  } catch (const std::exception& e) {
+    products_.problems.push_back(std::string("the run could not be analysed: ") + e.what());
+    logger()->error("run {}: {}", *runId_, products_.problems.back());
+  }
 }
 
 /// The events after the run was finalized (its last transitions, the report) join it.
@@ -633,10 +736,9 @@ db::RunRecord ShotController::buildRecord(db::RunStatus status) {
   record.endedUtc = db::utcNow();
   record.channels = shot_->channels;
   record.checklist = checklist_.toJson();
-  if (!acquisition_ || !acquisition_->finished()) {
-    record.events = events_;
+  record.events = events_;
+  if (!acquisition_ || !acquisition_->finished())
     return record;  // nothing acquired (or the thread would not stop: nothing safe to read)
-  }
   const daq::FireRecord fire = acquisition_->fire();
   if (fire.fireScan())
     record.fireScan = static_cast<std::int64_t>(*fire.fireScan());
@@ -655,12 +757,6 @@ db::RunRecord ShotController::buildRecord(db::RunStatus status) {
                      {"chunks_not_journaled", count(journal.chunksNotJournaled)}};
   for (std::size_t i = 0; i < c.saturated.size() && i < record.channels.size(); ++i)
     record.counters["saturated." + record.channels[i].name] = count(c.saturated[i]);
-  if (journal.failed)
-    event("journal", "the journal failed (" + journal.failureMessage +
-                         "): the scans were kept in memory and are stored now");
-  if (const auto rupture = shot_->detector->ruptureScan())
-    event("rupture", "rupture seen in P1/P2", static_cast<std::int64_t>(*rupture));
-  record.events = events_;
   return record;
 }
 
@@ -669,17 +765,27 @@ bool ShotController::storeRecord() {
     db::RunStore(*database_).finalize(*record_);
     shot_->finalized = true;
     return true;
-  } catch (const db::Error& e) {
-    message_ = std::string("run ") + std::to_string(*runId_) + " could not be stored: " + e.what();
+  } catch (const std::exception& e) {
+    message_ = "run " + std::to_string(*runId_) + " could not be stored: " + e.what();
     hint_ =
-        "the data are kept in memory: free disk space, then store them again (retry), or "
-        "export them before closing";
+        "the data are kept in memory: free disk space and store them again (retry), or save "
+        "them elsewhere; until then the database keeps what was journaled";
     logger()->error("{}: {}", message_, hint_);
     outcome_ = ShotOutcome::Fault;
-    enter(ShotState::Fault, message_);
-    enter(ShotState::Safe, hint_);
+    enter(ShotState::Fault, message_ + ": " + hint_);
     return false;
   }
+}
+
+CommandResult ShotController::retryStore() {
+  if (!record_ || recordStored() || !shot_)
+    return refuse("retry", "there is no unstored run to store");
+  if (!storeRecord())
+    return {false, message_};
+  event("store", "run stored on retry");
+  enterFinalState(record_->status, makeLineSafe());
+  storeLateEvents();
+  return {true, {}};
 }
 
 /// The products and the report are derived: failing to store them is reported, and the shot
@@ -713,31 +819,28 @@ void ShotController::storeAndReport() {
 
 void ShotController::fault(const std::string& what, const std::string& hint) {
   logger()->error("{}{}", what, hint.empty() ? "" : ": " + hint);
+  event("fault", what + (hint.empty() ? "" : ": " + hint));
+  if (shot_ && !shot_->finalized) {
+    if (!shot_->misfire) {  // a misfire stays one: its venting warning matters most
+      message_ = what;
+      hint_ = hint;
+    }
+    finishRun(shot_->misfire ? db::RunStatus::Misfire : db::RunStatus::Fault);
+    return;
+  }
   message_ = what;
   hint_ = hint;
   outcome_ = ShotOutcome::Fault;
-  event("fault", what + (hint.empty() ? "" : ": " + hint));
-  stopAcquisition();
-  if (shot_ && !shot_->finalized) {
-    try {
-      if (shot_->journal)
-        shot_->journal->close();
-      makeLineSafe();
-      record_ = buildRecord(db::RunStatus::Fault);
-    } catch (const std::exception& e) {
-      logger()->critical("run {}: the data could not be collected after the fault: {}",
-                         runId_.value_or(0), e.what());
-    }
-    if (record_ && !storeRecord())
-      return;
-  } else if (!shot_) {
+  const bool stopped = stopAcquisition();
+  if (stopped && !shot_)
     acquisition_.reset();
+  if (!(stopped && makeLineSafe())) {
+    lineStuck(stopped);
+    enter(ShotState::Fault, message_ + ": " + hint_);
+    return;
   }
-  makeLineSafe();
   enter(ShotState::Fault, what);
   enter(ShotState::Safe, "the fire line is low");
-  if (recordStored())
-    storeLateEvents();
 }
 
 template <typename F>
@@ -752,11 +855,18 @@ void ShotController::guarded(F&& step) {
   }
 }
 
-void ShotController::makeLineSafe() noexcept {
+/// Drives the line to its safe level when no acquisition owns the backend; false if that
+/// failed (the acquisition, while it runs, drives it safe itself as it ends).
+bool ShotController::makeLineSafe() noexcept {
   if (acquisition_ && !acquisition_->finished())
-    return;  // the acquisition thread owns the backend; it drives the line safe as it ends
-  if (fireLineConfigured_)
-    daq::forceFireLineSafe(backend_);
+    return false;
+  if (!fireLineConfigured_)
+    return true;  // never configured, so never driven
+  for (int attempt = 0; attempt < kSafeLineAttempts; ++attempt) {
+    if (daq::forceFireLineSafe(backend_))
+      return true;
+  }
+  return false;
 }
 
 void ShotController::enter(ShotState next, const std::string& why,
@@ -765,8 +875,13 @@ void ShotController::enter(ShotState next, const std::string& why,
   state_.store(next, std::memory_order_release);
   event("state", std::string(toString(previous)) + " → " + toString(next) + ": " + why, scan);
   logger()->info("{} → {}: {}", toString(previous), toString(next), why);
-  if (options_.onStateChanged)
+  if (!options_.onStateChanged)
+    return;
+  try {
     options_.onStateChanged(next);
+  } catch (const std::exception& e) {
+    logger()->error("the state-change callback failed: {}", e.what());
+  }
 }
 
 void ShotController::event(const std::string& kind, const std::string& message,

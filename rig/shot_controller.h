@@ -107,8 +107,11 @@ class ShotController {
   /// Asks for an abort from another thread or a signal handler (async-signal-safe); the next
   /// poll() carries it out.
   void requestAbort() noexcept { abortRequested_.store(true, std::memory_order_relaxed); }
-  /// Done or Safe → Idle, for the next shot with the same setup.
+  /// Done, Safe or Fault → Idle, for the next shot with the same setup. Refused while the fire
+  /// line cannot be driven low or the last run is not stored.
   CommandResult reset();
+  /// Stores a run whose storing failed (a full disk freed since).
+  CommandResult retryStore();
 
   /// Advances the shot: a requested abort, the arm timeout, the end of the pulse, a misfire,
   /// the end of the acquisition (then finalizes, analyses and stores, in this call). Call it
@@ -121,7 +124,9 @@ class ShotController {
   /// Safe to read from any thread.
   ShotState state() const { return state_.load(std::memory_order_acquire); }
   ShotOutcome outcome() const { return outcome_; }
-  bool terminal() const;  ///< Done or Safe
+  /// Done, Safe, or Fault: a fault ends in Safe unless the fire line cannot be driven low (or
+  /// the run could not be stored); then it stays in Fault with message() and hint().
+  bool terminal() const;
 
   const ShotSetup& setup() const { return setup_; }
   const daq::RigFile& rig() const { return rig_; }
@@ -161,9 +166,15 @@ class ShotController {
   void pollShot();
   void detectMisfire(const daq::FireRecord& fire);
   void watchForStall();
-  void stopAcquisition();
+  bool stopAcquisition();
   db::RunStatus endStatus() const;
   void endShot();
+  void finishRun(db::RunStatus status);
+  void enterFinalState(db::RunStatus status, bool lineLow);
+  void lineStuck(bool stopped);
+  bool firedWithoutRupture() const;
+  void noteShotEvents();
+  void analyse();
   db::RunRecord buildRecord(db::RunStatus status);
   bool storeRecord();
   void storeLateEvents() noexcept;
@@ -172,7 +183,7 @@ class ShotController {
   void fault(const std::string& what, const std::string& hint);
   template <typename F>
   void guarded(F&& step);
-  void makeLineSafe() noexcept;
+  bool makeLineSafe() noexcept;
   void enter(ShotState next, const std::string& why, std::optional<std::int64_t> scan = {});
   void event(const std::string& kind, const std::string& message,
              std::optional<std::int64_t> scan = {});

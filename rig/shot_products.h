@@ -19,8 +19,8 @@ namespace ats::rig {
 
 /// What the stored products name as their producer (DerivedRecord::producer) and model
 /// (PredictionRecord::modelVersion): the project's version, CMakeLists.txt `project(VERSION)`.
-inline constexpr const char* kAnalysisProducer = "ats_analysis 0.1.0";
-inline constexpr const char* kModelVersion = "ats_model 0.1.0";
+inline constexpr const char* kAnalysisProducer = "ats_analysis " ATS_PROJECT_VERSION;
+inline constexpr const char* kModelVersion = "ats_model " ATS_PROJECT_VERSION;
 
 /// The run's channels in engineering units by role, with its rate, pre-trigger, fire scan and
 /// the setup's target mass: the input of analysis::analyzeShot.

@@ -209,9 +209,11 @@ class Background {
   Background(const Background&) = delete;
   Background& operator=(const Background&) = delete;
 
-  /// Waits (polling its stderr) until it has written `text`, or it ended. True if written.
+  /// Waits (polling its stderr) until it has written `text`, or it ended, or a minute passed
+  /// (a safety net against a hung child, not a timing assertion). True if written.
   bool waitFor(const std::string& text) {
-    while (true) {
+    const auto giveUp = std::chrono::steady_clock::now() + std::chrono::minutes(1);
+    while (std::chrono::steady_clock::now() < giveUp) {
       if (readFile(err_).find(text) != std::string::npos)
         return true;
       int status = 0;
@@ -222,6 +224,7 @@ class Background {
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
+    return false;
   }
   void signal(int number) {
     if (pid_ > 0)
@@ -254,7 +257,8 @@ std::int64_t journaledScans(const std::string& err) {
 }
 
 TEST_F(ShotCli, SigintDuringTheShotAbortsItSafelyAndKeepsTheData) {
-  Background shot({"shot", "--db", db(), "--json"}, dir_ / "err.txt");
+  const std::string rig = writeRig([](json& r) { r["ai"]["posttrigger_s"] = 5.0; });
+  Background shot({"shot", "--db", db(), "--rig", rig, "--json"}, dir_ / "err.txt");
   ASSERT_TRUE(shot.waitFor("FIRING")) << shot.err();
   ASSERT_TRUE(shot.waitFor("journaled")) << shot.err();
   shot.signal(SIGINT);
@@ -272,14 +276,16 @@ TEST_F(ShotCli, SigintDuringTheShotAbortsItSafelyAndKeepsTheData) {
 
 TEST_F(ShotCli, SigkillAtAnyMomentLeavesAnIntactDatabaseWithTheJournaledScans) {
   const ExpectedWarnings recoveryIsLogged;  // "run 1 was left acquiring …"
+  // A 2 s post-trigger: every kill (0 to 1.5 s after the fire) lands during the acquisition.
+  const std::string rig = writeRig([](json& r) { r["ai"]["posttrigger_s"] = 2.0; });
   std::mt19937 rng(20261212);
-  std::uniform_int_distribution<int> delayMs(0, 700);
+  std::uniform_int_distribution<int> delayMs(0, 1500);
   int interrupted = 0;
   for (int kill = 0; kill < 8; ++kill) {
     SCOPED_TRACE("kill " + std::to_string(kill));
     const std::string path = (dir_ / ("kill" + std::to_string(kill) + ".sqlite")).string();
     {
-      Background shot({"shot", "--db", path}, dir_ / "err.txt");
+      Background shot({"shot", "--db", path, "--rig", rig}, dir_ / "err.txt");
       ASSERT_TRUE(shot.waitFor("FIRING")) << shot.err();
       // Kill at a random moment of the shot: the child runs on while this thread waits.
       std::this_thread::sleep_for(std::chrono::milliseconds(delayMs(rng)));
@@ -292,14 +298,12 @@ TEST_F(ShotCli, SigkillAtAnyMomentLeavesAnIntactDatabaseWithTheJournaledScans) {
       const auto runs = store.list({});
       ASSERT_EQ(runs.size(), 1u);
       const db::RunRecord run = store.load(runs[0].id);
-      if (run.status == db::RunStatus::Complete)
-        continue;  // killed after the run was finalized
       EXPECT_EQ(run.status, db::RunStatus::Interrupted);
       EXPECT_GE(static_cast<std::int64_t>(run.scanCount()), journaled);
       ++interrupted;
     }
   }
-  EXPECT_GT(interrupted, 0);
+  EXPECT_EQ(interrupted, 8);
 }
 
 }  // namespace

@@ -293,6 +293,13 @@ TEST_F(ChecklistTest, CalibrationCoversEverySensorAndSkipsInputsWithout) {
   EXPECT_EQ(item.measured.at("sensors")[0].at("days_to_due"), 349);  // 2026-07-01 → 2027-06-15
 }
 
+TEST_F(ChecklistTest, CalibrationFailsForAMeasurementChannelWithoutASensor) {
+  rig_.channels[1].sensorSerial.clear();  // P2 read as bare volts
+  const CheckItem item = evaluate("calibration");
+  EXPECT_EQ(item.state, CheckState::Fail);
+  EXPECT_CONTAINS(item.message, "P2 (bag_pressure) has no sensor");
+}
+
 TEST_F(ChecklistTest, CalibrationFailsWithoutToday) {
   inputs_.today = "1 July";
   EXPECT_EQ(evaluate("calibration").state, CheckState::Fail);

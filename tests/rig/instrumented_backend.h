@@ -42,10 +42,12 @@ class InstrumentedBackend : public daq::Backend {
   std::atomic<bool> lineActive{false};
   std::atomic<int> raises{0};
 
-  /// Throws std::runtime_error from the `count`-th call (1-based, from now) of `call`.
-  void throwAt(Call call, int count) {
+  /// Throws std::runtime_error from the `count`-th call (1-based, from now) of `call`; with
+  /// `persistent`, from every call after it too (a driver that stays broken).
+  void throwAt(Call call, int count, bool persistent = false) {
     throwCall_ = call;
     throwCount_ = count;
+    persistent_ = persistent;
     calls_.store(0);
   }
   /// Reads deliver nothing beyond `scans` whole scans until release().
@@ -60,7 +62,7 @@ class InstrumentedBackend : public daq::Backend {
     }
     released_.notify_all();
   }
-  /// Whole scans delivered so far (reads since the last start).
+  /// Whole scans delivered so far of the scan set up last.
   std::uint64_t scansDelivered() const { return bytesDelivered_.load() / scanBytes_.load(); }
 
   daq::DeviceInfo describe() const override {
@@ -71,6 +73,7 @@ class InstrumentedBackend : public daq::Backend {
     maybeThrow(Call::SetupScan);
     daq::ScanSetup setup = inner_.setupScan(request);
     scanBytes_.store(setup.scanBytes());
+    bytesDelivered_.store(0);  // a new scan: nothing of it delivered yet
     return setup;
   }
   void start() override {
@@ -145,13 +148,15 @@ class InstrumentedBackend : public daq::Backend {
   void maybeThrow(Call call) const {
     if (!throwCall_ || *throwCall_ != call)
       return;
-    if (++calls_ == throwCount_)
+    const int n = ++calls_;
+    if (n == throwCount_ || (persistent_ && n > throwCount_))
       throw std::runtime_error("injected failure in the backend");
   }
 
   daq::Backend& inner_;
   std::optional<Call> throwCall_;
   int throwCount_ = 0;
+  bool persistent_ = false;
   mutable std::atomic<int> calls_{0};
   std::mutex mutex_;
   std::condition_variable released_;

@@ -70,8 +70,21 @@ TEST(RuptureDetector, NoiseTenTimesTheMinimumRaisesTheThreshold) {
 
 TEST(RuptureDetector, WithoutABaselineItWatchesNothing) {
   RuptureDetector detector(pressureScaling(), {});
-  EXPECT_FALSE(detector.watching());
   EXPECT_FALSE(feed(detector, {{0, 100000}}).has_value());
+}
+
+TEST(RuptureDetector, AGlitchShorterThanTheSustainIsNotARupture) {
+  RuptureDetector detector(pressureScaling(), baselineAt(300000, 0, 10), 0, 3);
+  EXPECT_FALSE(feed(detector, {{300000, 50000}, {300000, 50000}, {300000, 0}}).has_value());
+  // Three in a row, split over two chunks: the rupture is the first of them.
+  EXPECT_FALSE(feed(detector, {{300000, 50000}, {300000, 50000}}, 3).has_value());
+  EXPECT_EQ(feed(detector, {{300000, 50000}}, 5), 3u);
+}
+
+TEST(RuptureDetector, ScansBeforeTheFireAreNotWatched) {
+  RuptureDetector detector(pressureScaling(), baselineAt(300000, 0, 10), 10, 1);
+  EXPECT_FALSE(feed(detector, {{300000, 50000}, {300000, 50000}}, 8).has_value());
+  EXPECT_EQ(feed(detector, {{300000, 50000}}, 10), 10u);
 }
 
 TEST(RuptureDetector, TheFirstRuptureStands) {

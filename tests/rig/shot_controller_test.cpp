@@ -228,6 +228,60 @@ TEST_F(ShotControllerTest, DeviceLostDuringThePulseEndsSafeWithTheDataBeforeIt) 
   EXPECT_EQ(run.scanCount(), 600u);
   EXPECT_FALSE(shot.sim().fireLineActive());
   EXPECT_EQ(shot.backend().violations.load(), 0);
+  // The lost card cannot confirm the line is low: the controller says so instead of "Safe".
+  EXPECT_EQ(c.state(), ShotState::Fault);
+  EXPECT_NE(c.message().find("could not be driven"), std::string::npos) << c.message();
+  EXPECT_NE(c.hint().find("disconnect"), std::string::npos) << c.hint();
+}
+
+TEST_F(ShotControllerTest, ALineThatCannotBeDrivenLowIsAFaultThatSaysWhatToDo) {
+  const test::ExpectedWarnings warnings;
+  SimulatedShot shot(dir_.path());
+  armShipped(shot);
+  shot.backend().holdAt(600);  // inside the pulse: the line is high
+  ShotController& c = shot.controller();
+  ASSERT_TRUE(c.fire());
+  for (int i = 0; i < 1'000'000 && !shot.backend().lineActive.load(); ++i)
+    c.poll();
+  ASSERT_TRUE(shot.backend().lineActive.load());
+  shot.backend().throwAt(InstrumentedBackend::Call::SetLine, 1, true);  // the DO stays broken
+  c.abort();
+  EXPECT_EQ(c.state(), ShotState::Fault);
+  EXPECT_EQ(c.outcome(), ShotOutcome::Fault);
+  EXPECT_NE(c.message().find("could not be driven"), std::string::npos) << c.message();
+  EXPECT_NE(c.hint().find("disconnect"), std::string::npos) << c.hint();
+  EXPECT_FALSE(c.reset());  // not while the line cannot be driven low
+  const db::RunRecord run = storedRun(*c.runId());
+  EXPECT_EQ(run.status, db::RunStatus::Fault);
+  EXPECT_EQ(run.scanCount(), 600u);
+  shot.backend().throwAt(InstrumentedBackend::Call::SetLine, 1'000'000);  // repaired
+  EXPECT_TRUE(c.reset());
+  EXPECT_FALSE(shot.sim().fireLineActive());
+}
+
+TEST_F(ShotControllerTest, AnAbortRequestedBeforeTheFireCommandStopsIt) {
+  SimulatedShot shot(dir_.path());
+  armShipped(shot);
+  ShotController& c = shot.controller();
+  c.requestAbort();  // e.g. Ctrl-C between arm and fire, no poll in between
+  EXPECT_FALSE(c.fire());
+  EXPECT_EQ(c.state(), ShotState::Safe);
+  EXPECT_EQ(shot.backend().raises.load(), 0);
+  EXPECT_FALSE(c.runId().has_value());
+}
+
+TEST_F(ShotControllerTest, DestroyingTheControllerBeforeTheEndIsPolledStillStoresTheRun) {
+  SimulatedShot shot(dir_.path());
+  armShipped(shot);
+  ASSERT_TRUE(shot.controller().fire());
+  // The acquisition runs to its end on its own thread; nobody polls.
+  ASSERT_NE(shot.controller().acquisition(), nullptr);
+  shot.controller().acquisition()->wait(std::chrono::seconds(60));
+  const std::int64_t id = *shot.controller().runId();
+  shot.destroyController();
+  const db::RunRecord run = storedRun(id);
+  EXPECT_NE(run.status, db::RunStatus::Acquiring);
+  EXPECT_EQ(run.scanCount(), daq::scansFor(0.6, 5000));
 }
 
 TEST_F(ShotControllerTest, AFullDiskForTheJournalLosesNothing) {
@@ -290,8 +344,10 @@ TEST_P(AbortTest, AbortFromEveryStateEndsSafeWithTheLineLowAndTheDataKept) {
       shot.backend().holdAt(target == ShotState::Firing ? 600 : 1500);
       ASSERT_TRUE(c.fire());
       const std::uint64_t held = target == ShotState::Firing ? 600 : 1500;
-      while (c.state() != target || shot.backend().scansDelivered() < held ||
-             shot.backend().lineActive.load() != (target == ShotState::Firing))
+      for (int i = 0;
+           i < 10'000'000 && (c.state() != target || shot.backend().scansDelivered() < held ||
+                              shot.backend().lineActive.load() != (target == ShotState::Firing));
+           ++i)
         c.poll();
       if (target == ShotState::Firing) {
         EXPECT_TRUE(shot.backend().lineActive.load());
@@ -333,8 +389,11 @@ TEST_F(ShotControllerTest, DestroyingTheControllerMidPulseDropsTheLineAndKeepsTh
   armShipped(shot);
   shot.backend().holdAt(600);
   ASSERT_TRUE(shot.controller().fire());
-  while (shot.backend().scansDelivered() < 600 || !shot.backend().lineActive.load())
+  for (int i = 0; i < 10'000'000 &&
+                  (shot.backend().scansDelivered() < 600 || !shot.backend().lineActive.load());
+       ++i)
     shot.controller().poll();
+  ASSERT_TRUE(shot.backend().lineActive.load());
   const std::int64_t id = *shot.controller().runId();
   shot.destroyController();
   EXPECT_FALSE(shot.backend().lineActive.load());

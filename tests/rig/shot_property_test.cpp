@@ -54,13 +54,14 @@ enum class Action {
   Wait,
   AdvanceClock,
   InjectFault,
+  Destroy,
 };
-constexpr int kActionKinds = 14;
+constexpr int kActionKinds = 15;
 
 const char* name(Action a) {
   static const char* names[] = {"setup",  "bad-setup", "check",         "acknowledge",   "arm",
                                 "disarm", "fire",      "abort",         "request-abort", "reset",
-                                "poll",   "wait",      "advance-clock", "inject-fault"};
+                                "poll",   "wait",      "advance-clock", "inject-fault",  "destroy"};
   return names[static_cast<int>(a)];
 }
 
@@ -98,7 +99,7 @@ class Sequence {
   /// Runs the actions, checking after each that the line is low outside Firing.
   void run() {
     const int actions = 1 + pick(kMaxActions);
-    for (int i = 0; i < actions; ++i) {
+    for (int i = 0; i < actions && !destroyed_; ++i) {
       const Action a = nextAction();
       trace_ << " " << name(a);
       try {
@@ -115,6 +116,8 @@ class Sequence {
 
   /// Ends the sequence as an operator would (abort unless it is over) and checks the end.
   void finishAndVerify() {
+    if (destroyed_)
+      return;
     ShotController& c = shot_->controller();
     try {
       if (!c.terminal())
@@ -137,11 +140,14 @@ class Sequence {
   /// outcome says; then the run is deleted (the shard's database stays small).
   void verifyRun() {
     ShotController& c = shot_->controller();
-    if (!c.terminal() || !c.runId())
+    if (!c.terminal() || !c.runId() || verified_)
       return;
+    verified_ = true;
     ASSERT_TRUE(c.recordStored()) << trace() << ": " << c.message();
     const db::RunRecord stored = store_.load(*c.runId());
     const db::RunRecord& acquired = *c.record();
+    // What crossed the backend, counted independently of the controller, is what is stored.
+    EXPECT_EQ(stored.scanCount(), shot_->backend().scansDelivered()) << trace();
     EXPECT_EQ(stored.scanCount(), acquired.scanCount()) << trace();
     EXPECT_EQ(static_cast<std::int64_t>(acquired.scanCount()), acquired.counters.at("scans"))
         << trace();
@@ -150,6 +156,9 @@ class Sequence {
     EXPECT_EQ(stored.status, expectedStatus(c.outcome(), stored.status)) << trace();
     if (stored.status == db::RunStatus::Complete) {
       EXPECT_EQ(stored.scanCount(), c.shotScansExpected()) << trace();
+      // Complete only if the diaphragm really ruptured (the simulator's truth).
+      const hw_sim::RigSimulator* truth = shot_->sim().currentShot();
+      EXPECT_TRUE(truth != nullptr && truth->ruptureScan().has_value()) << trace();
     }
     store_.remove(*c.runId());
     ++runsVerified_;
@@ -157,10 +166,13 @@ class Sequence {
 
   int pick(int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng_); }
 
-  /// Half the time what moves the shot on from its state, else any action.
+  /// Half the time what moves the shot on from its state, else any action (destroying the
+  /// controller only rarely: it ends the sequence).
   Action nextAction() {
-    if (pick(2) == 0)
-      return static_cast<Action>(pick(kActionKinds));
+    if (pick(2) == 0) {
+      const auto a = static_cast<Action>(pick(kActionKinds));
+      return a != Action::Destroy || pick(8) == 0 ? a : Action::Poll;
+    }
     ShotController& c = shot_->controller();
     switch (c.state()) {
       case ShotState::Idle:
@@ -207,13 +219,13 @@ class Sequence {
       case Action::Abort:
         c.abort("random abort");
         break;
-      case Action::RequestAbort:
+      case Action::RequestAbort:  // as a signal would: the next command or poll acts on it
         c.requestAbort();
-        c.poll();
         break;
       case Action::Reset:
         verifyRun();
-        c.reset();
+        if (c.reset())
+          verified_ = false;  // a new shot may begin (its run may even reuse the id)
         break;
       case Action::Poll:
         for (int k = 1 + pick(3); k > 0; --k)
@@ -231,7 +243,27 @@ class Sequence {
       case Action::InjectFault:
         injectFault();
         break;
+      case Action::Destroy:
+        destroy();
+        break;
     }
+  }
+
+  /// The controller goes away (the window closed, the program ends) wherever it was: the line
+  /// must end low and the run stored, not left `acquiring`.
+  void destroy() {
+    const std::optional<std::int64_t> run = shot_->controller().runId();
+    shot_->destroyController();
+    destroyed_ = true;
+    EXPECT_FALSE(shot_->backend().lineActive.load()) << trace();
+    EXPECT_FALSE(shot_->sim().fireLineActive()) << trace();
+    if (!run)
+      return;
+    const db::RunRecord stored = store_.load(*run);
+    EXPECT_NE(stored.status, db::RunStatus::Acquiring) << trace();
+    EXPECT_EQ(stored.scanCount(), shot_->backend().scansDelivered()) << trace();
+    store_.remove(*run);
+    ++runsVerified_;
   }
 
   /// Applies the sequence's fault: to the rig for the next acquisition started, or to the
@@ -275,6 +307,8 @@ class Sequence {
   }
 
   void checkLineLowOutsideFiring() {
+    if (destroyed_)
+      return;
     const ShotState s = shot_->controller().state();
     if (s != ShotState::Firing) {
       EXPECT_FALSE(shot_->backend().lineActive.load())
@@ -307,6 +341,8 @@ class Sequence {
   int runsVerified_ = 0;
   Fault fault_ = Fault::None;
   bool setupGiven_ = false;
+  bool destroyed_ = false;
+  bool verified_ = false;  // this shot's run (a refused reset leaves it the current one)
   std::unique_ptr<SimulatedShot> shot_;
   Trace trace_;
 };
