@@ -257,8 +257,8 @@ class Sequence {
     destroyed_ = true;
     EXPECT_FALSE(shot_->backend().lineActive.load()) << trace();
     EXPECT_FALSE(shot_->sim().fireLineActive()) << trace();
-    if (!run)
-      return;
+    if (!run || verified_)
+      return;  // no run, or already checked and deleted (a reset was refused after it)
     const db::RunRecord stored = store_.load(*run);
     EXPECT_NE(stored.status, db::RunStatus::Acquiring) << trace();
     EXPECT_EQ(stored.scanCount(), shot_->backend().scansDelivered()) << trace();
