@@ -594,6 +594,11 @@ void ShotController::endShot() {
     return;
   const bool fired = acquisition_ && acquisition_->fire().commanded;
   db::RunStatus status = endStatus();
+  if (status == db::RunStatus::Fault && !shot_->misfire) {
+    const daq::AcquisitionOutcome end = acquisition_->outcome();
+    message_ = end.message;
+    hint_ = end.hint;
+  }
   if (status == db::RunStatus::Misfire && !shot_->misfire) {
     if (fired) {
       shot_->misfire = true;

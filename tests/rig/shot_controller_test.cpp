@@ -212,6 +212,8 @@ TEST_F(ShotControllerTest, OverrunIsAFaultThatKeepsTheScansBeforeIt) {
   EXPECT_EQ(run.scanCount(), 1200u);
   EXPECT_EQ(run.counters.at("overruns"), 1);
   EXPECT_FALSE(shot.sim().fireLineActive());
+  EXPECT_NE(c.message().find("overflow"), std::string::npos) << c.message();  // what happened
+  EXPECT_FALSE(c.hint().empty());                                             // and what to do
 }
 
 TEST_F(ShotControllerTest, DeviceLostDuringThePulseEndsSafeWithTheDataBeforeIt) {
@@ -253,7 +255,7 @@ TEST_F(ShotControllerTest, ALineThatCannotBeDrivenLowIsAFaultThatSaysWhatToDo) {
   EXPECT_FALSE(c.reset());  // not while the line cannot be driven low
   const db::RunRecord run = storedRun(*c.runId());
   EXPECT_EQ(run.status, db::RunStatus::Fault);
-  EXPECT_EQ(run.scanCount(), 600u);
+  EXPECT_EQ(run.scanCount(), shot.backend().scansDelivered());
   shot.backend().throwAt(InstrumentedBackend::Call::SetLine, 1'000'000);  // repaired
   EXPECT_TRUE(c.reset());
   EXPECT_FALSE(shot.sim().fireLineActive());
