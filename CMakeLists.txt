@@ -35,6 +35,15 @@ find_package(PkgConfig REQUIRED)
 # the static libcomedi.a, so the tests can put the stand-in in its place (COMEDI.md §6.4).
 find_package(SQLite3 3.35 REQUIRED)
 pkg_check_modules(COMEDILIB REQUIRED IMPORTED_TARGET comedilib>=0.11)
+# Qt 5 and Qwt for gui/ (and its offscreen tests).
+find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets Svg PrintSupport Concurrent Test)
+# Qwt 6.1 for Qt 5 (libqwt-qt5-dev). Found directly: its pkg-config file asks for the Qt OpenGL
+# development files, which the plots do not use.
+find_path(QWT_INCLUDE_DIR qwt_plot.h PATH_SUFFIXES qwt REQUIRED)
+find_library(QWT_LIBRARY NAMES qwt-qt5 REQUIRED)
+add_library(Qwt::Qwt UNKNOWN IMPORTED)
+set_target_properties(Qwt::Qwt PROPERTIES IMPORTED_LOCATION "${QWT_LIBRARY}"
+                                          INTERFACE_INCLUDE_DIRECTORIES "${QWT_INCLUDE_DIR}")
 
 # Where the shipped cases and parameter sets live, for tests and benchmarks.
 set(ATS_CONFIG_DIR "${CMAKE_CURRENT_SOURCE_DIR}/config")
@@ -48,6 +57,7 @@ add_subdirectory(db)
 add_subdirectory(analysis)
 add_subdirectory(rig)
 add_subdirectory(cli)
+add_subdirectory(gui)
 
 if(ATS_BUILD_TESTS OR ATS_BUILD_BENCHMARKS)
   enable_testing()

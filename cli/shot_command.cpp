@@ -1,8 +1,6 @@
 // `ats shot [--rig RIG] [--setup SETUP] [--db FILE] [--pace realtime|fast] [--seed N] [--json]`
 // (CLI.md): one complete shot through rig::ShotController — checklist, arm, fire, acquire, store,
 // analyse, model overlay, report. Progress goes to stderr, the result to stdout.
-#include <pwd.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -75,14 +73,6 @@ class AbortOnSignals {
   struct sigaction previousInt_ {};
   struct sigaction previousTerm_ {};
 };
-
-std::string loginName() {
-  if (const char* user = std::getenv("USER"); user != nullptr && *user != '\0')
-    return user;
-  if (const passwd* entry = getpwuid(getuid()); entry != nullptr)
-    return entry->pw_name;
-  return "unknown";
-}
 
 std::string resolved(const std::string& path, const std::string& baseDirectory) {
   if (path.empty() || fs::path(path).is_absolute())
@@ -186,7 +176,7 @@ void runShot(const ShotOptions& o) {
   if (!o.operatorName.empty())
     setup.operatorName = o.operatorName;
   if (setup.operatorName.empty())
-    setup.operatorName = loginName();
+    setup.operatorName = rig::loginName();
   const daq::RigFile rig = rigFor(o, setup);
   requireValid(setup, rig, o.setupPath);
 

@@ -1,9 +1,13 @@
 #include "rig/shot_setup.h"
 
+#include <pwd.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -417,6 +421,14 @@ json setupJson(const ShotSetup& setup) {
     }
   }
   return document;
+}
+
+std::string loginName() {
+  if (const char* user = std::getenv("USER"); user != nullptr && *user != '\0')
+    return user;
+  if (const passwd* entry = getpwuid(getuid()); entry != nullptr)
+    return entry->pw_name;
+  return "unknown";
 }
 
 }  // namespace ats::rig

@@ -67,6 +67,9 @@ std::vector<FieldProblem> validateSetup(const ShotSetup& setup, const daq::RigLi
 /// setpoint, orifice and (if given) leak area. Throws ats::InputError naming the setup field.
 model::Case caseForSetup(const ShotSetup& setup);
 
+/// Who fires when the setup names nobody: the login name ($USER, else the password entry).
+std::string loginName();
+
 /// The setup as stored with the run (RunHeader::setup): the file's keys, paths resolved. The
 /// runs browser filters on `bag.id`, `target.name`, `target.standoff_m`,
 /// `reservoir.pressure_gauge_Pa`, `reservoir.orifice_diameter_m`.

@@ -53,6 +53,10 @@ if(ATS_BUILD_TESTS)
   target_compile_definitions(cli_tests PRIVATE ATS_CLI="$<TARGET_FILE:ats>"
                                                ATS_STANDIN_DIR="${ATS_STANDIN_DIR}")
   add_dependencies(cli_tests ats comedi_standin)
+  # The Qt GUI, offscreen (no display needed).
+  ats_add_test(gui plot shot_screen runs_browser main_window
+               ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
+  target_link_libraries(gui_tests PRIVATE ats_gui ats_hw_sim Qt5::Test)
 endif()
 
 if(ATS_BUILD_BENCHMARKS)

@@ -1,0 +1,62 @@
+#include "gui/main_window.h"
+
+#include <QCloseEvent>
+#include <QDockWidget>
+#include <QKeySequence>
+#include <QSettings>
+#include <QShortcut>
+#include <QTabWidget>
+
+#include "gui/log_panel.h"
+#include "gui/runs_browser.h"
+#include "gui/shot_screen.h"
+
+namespace ats::gui {
+
+MainWindow::MainWindow(ShotWorker& worker, const daq::RigFile& rig, const rig::ShotSetup& setup,
+                       const std::string& databasePath, QWidget* parent)
+    : QMainWindow(parent), worker_(worker) {
+  setWindowTitle("ATS Control — " + QString::fromStdString(rig.name));
+  tabs_ = new QTabWidget(this);
+  tabs_->setObjectName("tabs");
+  shot_ = new ShotScreen(worker, rig, setup, tabs_);
+  runs_ = new RunsBrowser(databasePath, tabs_);
+  tabs_->addTab(shot_, "&Shot");
+  tabs_->addTab(runs_, "&Runs");
+  setCentralWidget(tabs_);
+  connect(shot_, &ShotScreen::runStored, runs_, &RunsBrowser::refresh);
+
+  log_ = new LogPanel(this);
+  auto* dock = new QDockWidget("Log", this);
+  dock->setObjectName("logDock");
+  dock->setWidget(log_);
+  addDockWidget(Qt::BottomDockWidgetArea, dock);
+  resizeDocks({dock}, {110}, Qt::Vertical);  // the screens keep the height
+
+  for (int i = 0; i < tabs_->count(); ++i) {
+    auto* shortcut = new QShortcut(QKeySequence(Qt::CTRL + Qt::Key_1 + i), this);
+    connect(shortcut, &QShortcut::activated, this, [this, i] { tabs_->setCurrentIndex(i); });
+  }
+  auto* quit = new QShortcut(QKeySequence::Quit, this);
+  connect(quit, &QShortcut::activated, this, &QWidget::close);
+  restoreLayout();
+}
+
+void MainWindow::restoreLayout() {
+  QSettings settings;
+  if (!restoreGeometry(settings.value("window/geometry").toByteArray()))
+    resize(1280, 800);  // fits a 1366 × 768 laptop screen with the task bar
+  restoreState(settings.value("window/state").toByteArray());
+  tabs_->setCurrentIndex(settings.value("window/tab", 0).toInt());
+}
+
+void MainWindow::closeEvent(QCloseEvent* event) {
+  worker_.requestAbort();
+  QSettings settings;
+  settings.setValue("window/geometry", saveGeometry());
+  settings.setValue("window/state", saveState());
+  settings.setValue("window/tab", tabs_->currentIndex());
+  event->accept();
+}
+
+}  // namespace ats::gui

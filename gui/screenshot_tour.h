@@ -1,0 +1,33 @@
+#pragma once
+
+#include <QObject>
+#include <QString>
+
+namespace ats::gui {
+
+class MainWindow;
+
+/// Walks the window through its screens and saves each as a PNG (scripts/screenshots, for the
+/// README): the shot screen with its setup, the checklist, the result of a shot; the runs
+/// browser with the runs overlaid. Drives the widgets by their object names, as a user would,
+/// then quits the application with 0 (or 1, saying which step did not happen).
+class ScreenshotTour : public QObject {
+  Q_OBJECT
+ public:
+  ScreenshotTour(MainWindow& window, QString directory, QObject* parent = nullptr);
+  /// Starts the tour from the event loop.
+  void start();
+
+ private:
+  void step();
+  bool save(const QString& name);
+  void fail(const QString& why);
+
+  MainWindow& window_;
+  QString directory_;
+  int stage_ = 0;
+  int waited_ = 0;
+  int shots_ = 0;
+};
+
+}  // namespace ats::gui
