@@ -1,6 +1,8 @@
 #include "gui/shot_worker.h"
 
 #include <algorithm>
+#include <array>
+#include <limits>
 
 #include <QDateTime>
 
@@ -11,8 +13,8 @@ namespace {
 constexpr int kPollIntervalMs = 10;
 /// Live frames at most this often (ARCHITECTURE.md §5.8: ≤ 25 repaints a second).
 constexpr int kFrameIntervalMs = 40;
-/// Points per channel a frame carries at most.
-constexpr std::size_t kFramePoints = 400;
+/// Buckets a frame's scans are reduced to (two points each: minimum and maximum).
+constexpr std::size_t kFrameBuckets = 20;
 
 }  // namespace
 
@@ -147,14 +149,37 @@ void ShotWorker::publishLiveView() {
   const auto p1 = rig_.indexOf(daq::ChannelRole::ReservoirPressure);
   const auto p2 = rig_.indexOf(daq::ChannelRole::BagPressure);
   const auto acc = rig_.indexOf(daq::ChannelRole::TargetAcceleration);
+  // Each bucket of scans becomes its minimum (at its first scan) and its maximum (at its last)
+  // per channel, so a frame stays small (the plots redraw the whole shot at every frame) and no
+  // peak is lost.
   LiveFrame frame;
-  const std::size_t step = std::max<std::size_t>(1, scans / kFramePoints);
-  for (std::size_t s2 = 0; s2 < scans; s2 += step) {
-    const std::uint32_t* scan = scratch_.data() + s2 * channels;
-    frame.timeS.push_back(static_cast<double>(liveScans_ + s2) / rate);
-    frame.p1Pa.push_back(p1 ? scaling[*p1].engineering(scan[*p1]) : 0.0);
-    frame.p2Pa.push_back(p2 ? scaling[*p2].engineering(scan[*p2]) : 0.0);
-    frame.accelerationMS2.push_back(acc ? scaling[*acc].engineering(scan[*acc]) : 0.0);
+  const std::size_t bucket = std::max<std::size_t>(1, (scans + kFrameBuckets - 1) / kFrameBuckets);
+  const auto value = [&](std::optional<std::size_t> channel, const std::uint32_t* scan) {
+    return channel ? scaling[*channel].engineering(scan[*channel]) : 0.0;
+  };
+  for (std::size_t first = 0; first < scans; first += bucket) {
+    const std::size_t last = std::min(scans, first + bucket);
+    std::array<double, 3> low{}, high{};
+    low.fill(std::numeric_limits<double>::infinity());
+    high.fill(-std::numeric_limits<double>::infinity());
+    for (std::size_t k = first; k < last; ++k) {
+      const std::uint32_t* scan = scratch_.data() + k * channels;
+      const std::array<double, 3> v = {value(p1, scan), value(p2, scan), value(acc, scan)};
+      for (std::size_t c = 0; c < 3; ++c) {
+        low[c] = std::min(low[c], v[c]);
+        high[c] = std::max(high[c], v[c]);
+      }
+    }
+    const double t0 = static_cast<double>(liveScans_ + first) / rate;
+    const double t1 = static_cast<double>(liveScans_ + last - 1) / rate;
+    for (const auto& [t, values] : {std::pair{t0, low}, std::pair{t1, high}}) {
+      if (last - first == 1 && t == t1)
+        break;  // a bucket of one scan is one point
+      frame.timeS.push_back(t);
+      frame.p1Pa.push_back(values[0]);
+      frame.p2Pa.push_back(values[1]);
+      frame.accelerationMS2.push_back(values[2]);
+    }
   }
   liveScans_ += scans;
   frame.scansRead = acquisition->scansRead();
