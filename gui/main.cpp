@@ -55,7 +55,8 @@ int main(int argc, char** argv) {
                               "leave --pace out for real hardware");
       rig.sim["pace"] = parser.value(paceOption).toStdString();
     }
-    ats::rig::ShotSetup setup = ats::rig::loadSetupFile(parser.value(setupOption).toStdString());
+    ats::rig::ShotSetup setup = ats::gui::MainWindow::initialSetup(
+        parser.isSet(setupOption), parser.value(setupOption).toStdString());
     if (setup.operatorName.empty())
       setup.operatorName = ats::rig::loginName();
     const std::string dbPath = parser.isSet(dbOption) ? parser.value(dbOption).toStdString()

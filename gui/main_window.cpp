@@ -10,6 +10,7 @@
 #include "gui/log_panel.h"
 #include "gui/runs_browser.h"
 #include "gui/shot_screen.h"
+#include "model/log.h"
 
 namespace ats::gui {
 
@@ -42,6 +43,19 @@ MainWindow::MainWindow(ShotWorker& worker, const daq::RigFile& rig, const rig::S
   restoreLayout();
 }
 
+rig::ShotSetup MainWindow::initialSetup(bool given, const std::string& path) {
+  const QString remembered = QSettings().value("shot/lastSetup").toString();
+  if (!given && !remembered.isEmpty()) {
+    try {
+      return rig::parseSetup(nlohmann::json::parse(remembered.toStdString()),
+                             "the last session's setup", "");
+    } catch (const std::exception& e) {
+      log::get("gui")->warn("the last session's setup was not used: {}", e.what());
+    }
+  }
+  return rig::loadSetupFile(path);
+}
+
 void MainWindow::restoreLayout() {
   QSettings settings;
   if (!restoreGeometry(settings.value("window/geometry").toByteArray()))
@@ -56,6 +70,9 @@ void MainWindow::closeEvent(QCloseEvent* event) {
   settings.setValue("window/geometry", saveGeometry());
   settings.setValue("window/state", saveState());
   settings.setValue("window/tab", tabs_->currentIndex());
+  // The setup as last entered, for the next session (gui/main.cpp reads it back).
+  settings.setValue("shot/lastSetup",
+                    QString::fromStdString(rig::setupJson(shot_->setupFromForm()).dump()));
   event->accept();
 }
 

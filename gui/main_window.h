@@ -25,6 +25,11 @@ class MainWindow : public QMainWindow {
   MainWindow(ShotWorker& worker, const daq::RigFile& rig, const rig::ShotSetup& setup,
              const std::string& databasePath, QWidget* parent = nullptr);
 
+  /// The setup the shot screen starts with: the file given with --setup (`given`), else the one
+  /// the last session closed with (QSettings), else the file at `path` (the shipped default). A
+  /// remembered setup that no longer reads (a case file moved) is dropped with a warning.
+  static rig::ShotSetup initialSetup(bool given, const std::string& path);
+
   ShotScreen* shotScreen() const { return shot_; }
   RunsBrowser* runsBrowser() const { return runs_; }
   QTabWidget* tabs() const { return tabs_; }

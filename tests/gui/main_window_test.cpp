@@ -4,6 +4,7 @@
 
 #include <QAbstractItemView>
 #include <QLabel>
+#include <QLineEdit>
 #include <QPlainTextEdit>
 #include <QPushButton>
 #include <QSettings>
@@ -20,6 +21,7 @@
 #include "tests/db/sample_run.h"
 #include "tests/gui/gui_fixture.h"
 #include "tests/support/cases.h"
+#include "tests/support/log_guard.h"
 
 namespace ats::gui {
 namespace {
@@ -110,6 +112,25 @@ TEST_F(MainWindowTest, TheLayoutAndTabAreRememberedAcrossSessions) {
   }
   auto again = window();
   EXPECT_EQ(again->tabs()->currentIndex(), 1);
+}
+
+TEST_F(MainWindowTest, TheSetupAsLastEnteredIsTheNextSessionsStart) {
+  QSettings().clear();
+  const std::string shipped = test::configPath("bag_a_ats.setup.json");
+  EXPECT_EQ(MainWindow::initialSetup(false, shipped).standoffM, 0.0);  // nothing remembered
+  {
+    auto w = window();
+    auto* standoff = w->shotScreen()->findChild<QLineEdit*>("standoff");
+    ASSERT_NE(standoff, nullptr);
+    standoff->setText("4");  // inches
+    w->close();
+  }
+  EXPECT_NEAR(MainWindow::initialSetup(false, shipped).standoffM, 4 * 0.0254, 1e-12);
+  EXPECT_EQ(MainWindow::initialSetup(true, shipped).standoffM, 0.0);  // --setup wins
+  QSettings().setValue("shot/lastSetup", "{\"bag\": 3}");  // unreadable: dropped, with a word
+  const test::ExpectedWarnings warning;
+  EXPECT_EQ(MainWindow::initialSetup(false, shipped).standoffM, 0.0);
+  EXPECT_EQ(warning.count(), 1);
 }
 
 TEST_F(MainWindowTest, TheLogPanelShowsWhatTheCoreLoggersSay) {
