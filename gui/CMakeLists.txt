@@ -2,6 +2,7 @@
 add_library(ats_gui STATIC
   log_panel.cpp
   main_window.cpp
+  model_bench.cpp
   plot.cpp
   result_view.cpp
   runs_browser.cpp
@@ -10,6 +11,7 @@ add_library(ats_gui STATIC
   setup_form.cpp
   shot_screen.cpp
   shot_worker.cpp
+  tank_page.cpp
 )
 set_target_properties(ats_gui PROPERTIES AUTOMOC ON)
 target_include_directories(ats_gui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
@@ -21,5 +23,6 @@ target_link_libraries(ats_gui PUBLIC ats_rig ats_db ats_analysis ats_daq ats_mod
 add_executable(ats-gui main.cpp)
 target_compile_definitions(ats-gui PRIVATE ATS_VERSION="${PROJECT_VERSION}"
                                            ATS_DEFAULT_RIG_FILE="${ATS_CONFIG_DIR}/sim.rig.json"
-                                           ATS_DEFAULT_SETUP_FILE="${ATS_CONFIG_DIR}/bag_a_ats.setup.json")
+                                           ATS_DEFAULT_SETUP_FILE="${ATS_CONFIG_DIR}/bag_a_ats.setup.json"
+                                           ATS_TANK_CURVE_FILE="${ATS_CONFIG_DIR}/tank/bag_a_synthetic.tank.csv")
 target_link_libraries(ats-gui PRIVATE ats_gui ats_hardware ats_warnings)

@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
     QTimer::singleShot(0, &window, [&sinceStart] {
       ats::log::get("gui")->info("window ready {} ms after start", sinceStart.elapsed());
     });
-    ats::gui::ScreenshotTour tour(window, parser.value(screenshotsOption));
+    ats::gui::ScreenshotTour tour(window, parser.value(screenshotsOption), ATS_TANK_CURVE_FILE);
     if (parser.isSet(screenshotsOption))
       tour.start();
     const int code = QApplication::exec();

@@ -8,8 +8,10 @@
 #include <QTabWidget>
 
 #include "gui/log_panel.h"
+#include "gui/model_bench.h"
 #include "gui/runs_browser.h"
 #include "gui/shot_screen.h"
+#include "gui/tank_page.h"
 #include "model/log.h"
 
 namespace ats::gui {
@@ -22,8 +24,12 @@ MainWindow::MainWindow(ShotWorker& worker, const daq::RigFile& rig, const rig::S
   tabs_->setObjectName("tabs");
   shot_ = new ShotScreen(worker, rig, setup, tabs_);
   runs_ = new RunsBrowser(databasePath, tabs_);
+  bench_ = new ModelBench(setup.bagCasePath, tabs_);
+  tank_ = new TankPage(tabs_);
   tabs_->addTab(shot_, "&Shot");
   tabs_->addTab(runs_, "&Runs");
+  tabs_->addTab(bench_, "&Model");
+  tabs_->addTab(tank_, "&Tank test");
   setCentralWidget(tabs_);
   connect(shot_, &ShotScreen::runStored, runs_, &RunsBrowser::refresh);
 

@@ -13,12 +13,14 @@ class QTabWidget;
 namespace ats::gui {
 
 class LogPanel;
+class ModelBench;
 class RunsBrowser;
 class ShotScreen;
+class TankPage;
 
-/// The application window: the technician's shot screen and the engineer's runs browser as
-/// tabs (Ctrl+1, Ctrl+2), the log panel as a dock, window layout and last tab remembered
-/// (QSettings). Closing it aborts a shot that runs.
+/// The application window: the technician's shot screen, the engineer's runs browser, the
+/// model bench and the tank test as tabs (Ctrl+1 … Ctrl+4), the log panel as a dock, window layout
+/// and last tab remembered (QSettings). Closing it aborts a shot that runs.
 class MainWindow : public QMainWindow {
   Q_OBJECT
  public:
@@ -32,6 +34,8 @@ class MainWindow : public QMainWindow {
 
   ShotScreen* shotScreen() const { return shot_; }
   RunsBrowser* runsBrowser() const { return runs_; }
+  ModelBench* modelBench() const { return bench_; }
+  TankPage* tankPage() const { return tank_; }
   QTabWidget* tabs() const { return tabs_; }
 
  protected:
@@ -44,6 +48,8 @@ class MainWindow : public QMainWindow {
   QTabWidget* tabs_ = nullptr;
   ShotScreen* shot_ = nullptr;
   RunsBrowser* runs_ = nullptr;
+  ModelBench* bench_ = nullptr;
+  TankPage* tank_ = nullptr;
   LogPanel* log_ = nullptr;
 };
 

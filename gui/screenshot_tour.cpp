@@ -10,8 +10,10 @@
 #include <QTimer>
 
 #include "gui/main_window.h"
+#include "gui/model_bench.h"
 #include "gui/runs_browser.h"
 #include "gui/shot_screen.h"
+#include "gui/tank_page.h"
 
 namespace ats::gui {
 namespace {
@@ -23,8 +25,12 @@ constexpr double kStandoffsIn[] = {0.0, 2.0, 4.0};
 
 }  // namespace
 
-ScreenshotTour::ScreenshotTour(MainWindow& window, QString directory, QObject* parent)
-    : QObject(parent), window_(window), directory_(std::move(directory)) {}
+ScreenshotTour::ScreenshotTour(MainWindow& window, QString directory, QString tankCurve,
+                               QObject* parent)
+    : QObject(parent),
+      window_(window),
+      directory_(std::move(directory)),
+      tankCurve_(std::move(tankCurve)) {}
 
 void ScreenshotTour::start() {
   QDir().mkpath(directory_);
@@ -108,6 +114,21 @@ void ScreenshotTour::step() {
     }
     case 5:
       if (!save("runs-overlay.png"))
+        return;
+      window_.tabs()->setCurrentWidget(window_.modelBench());
+      if (auto* run = window_.modelBench()->findChild<QPushButton*>("run"))
+        run->click();
+      stage_ = 6;
+      break;
+    case 6:
+      if (!save("model-bench.png"))
+        return;
+      window_.tabs()->setCurrentWidget(window_.tankPage());
+      window_.tankPage()->analyseFile(tankCurve_);
+      stage_ = 7;
+      break;
+    case 7:
+      if (!save("tank-test.png"))
         return;
       QApplication::exit(0);
       return;

@@ -1,4 +1,6 @@
 #include "gui/main_window.h"
+#include "gui/model_bench.h"
+#include "gui/tank_page.h"
 
 #include <gtest/gtest.h>
 
@@ -75,16 +77,20 @@ class MainWindowTest : public ::testing::Test {
   ShotWorker* worker_ = nullptr;
 };
 
-TEST_F(MainWindowTest, TheShotAndRunsScreensAreTabsWithShortcuts) {
+TEST_F(MainWindowTest, TheScreensAreTabsWithShortcuts) {
   auto w = window();
-  ASSERT_EQ(w->tabs()->count(), 2);
+  ASSERT_EQ(w->tabs()->count(), 4);
   EXPECT_EQ(w->tabs()->widget(0), w->shotScreen());
   EXPECT_EQ(w->tabs()->widget(1), w->runsBrowser());
+  EXPECT_EQ(w->tabs()->widget(2), w->modelBench());
+  EXPECT_EQ(w->tabs()->widget(3), w->tankPage());
   w->tabs()->setCurrentIndex(0);
   w->activateWindow();
   ASSERT_TRUE(QTest::qWaitForWindowActive(w.get()));
   QTest::keyClick(w.get(), Qt::Key_2, Qt::ControlModifier);
   EXPECT_EQ(w->tabs()->currentIndex(), 1);
+  QTest::keyClick(w.get(), Qt::Key_4, Qt::ControlModifier);
+  EXPECT_EQ(w->tabs()->currentIndex(), 3);
   QTest::keyClick(w.get(), Qt::Key_1, Qt::ControlModifier);
   EXPECT_EQ(w->tabs()->currentIndex(), 0);
 }
