@@ -4,13 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include <QAbstractItemView>
 #include <QLabel>
 #include <QLineEdit>
 #include <QPlainTextEdit>
 #include <QPushButton>
 #include <QSettings>
-#include <QStandardPaths>
 #include <QTabWidget>
 #include <QThread>
 
@@ -32,7 +33,11 @@ namespace {
 class MainWindowTest : public ::testing::Test {
  protected:
   MainWindowTest() : rig_(fastRig()), sim_(rig_, hw_sim::parseSimSettings(rig_)) {
-    QStandardPaths::setTestModeEnabled(true);  // QSettings in a test location
+    // QSettings of this test alone: CTest runs the tests as parallel processes.
+    const QString settings = QString::fromStdString(
+        (std::filesystem::path(dir_.path()).parent_path() / "settings").string());
+    QSettings::setPath(QSettings::NativeFormat, QSettings::UserScope, settings);
+    QSettings::setPath(QSettings::IniFormat, QSettings::UserScope, settings);
     rig::ControllerOptions options;
     options.databasePath = dir_.path();
     options.prepareRig = [this](const rig::ShotSetup&, const model::Case& c) {
