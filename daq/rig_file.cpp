@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <regex>
 #include <set>
 #include <string>
@@ -288,16 +287,7 @@ RigFile parseRigFile(const json& document, const std::string& sourceName,
 }
 
 RigFile loadRigFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw InputError(path, "cannot open the rig file", "check the path given with --rig");
-  }
-  json document;
-  try {
-    document = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw InputError(path, std::string("not valid JSON: ") + e.what());
-  }
+  const json document = readJsonFile(path, "rig file", "check the path given with --rig");
   try {
     return parseRigFile(document, path,
                         std::filesystem::path(path).parent_path().lexically_normal().string());

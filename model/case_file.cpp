@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
 #include "error.h"
@@ -315,18 +314,6 @@ void checkConsistency(const Case& c) {
     throw InputError("target.thorax_damping_kg_s",
                      "a thorax damper needs a spine: set target.spine_mass_kg > 0 or the damping "
                      "to 0");
-  }
-}
-
-json readJsonFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw InputError(path, "cannot open the file", "check the path and its permissions");
-  }
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw InputError(path, std::string("is not valid JSON: ") + e.what());
   }
 }
 

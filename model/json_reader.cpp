@@ -4,6 +4,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <fstream>
 #include <limits>
 
 #include "error.h"
@@ -220,6 +221,18 @@ void JsonObjectReader::finish() const {
     const std::string near = closestMatch(name, known);
     throw InputError(pathOf(name), "unknown key",
                      near.empty() ? hint_ : "did you mean '" + pathOf(near) + "'?");
+  }
+}
+
+nlohmann::json readJsonFile(const std::string& path, const std::string& what,
+                            const std::string& hint) {
+  std::ifstream in(path);
+  if (!in)
+    throw InputError(path, "cannot open the " + what, hint);
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(path, std::string("is not valid JSON: ") + e.what());
   }
 }
 

@@ -14,6 +14,11 @@ namespace ats {
 /// the "did you mean" of messages about unknown keys and values.
 std::string closestMatch(const std::string& word, const std::vector<std::string>& candidates);
 
+/// The JSON document in the file at `path`. Throws ats::InputError on `path`: "cannot open the
+/// <what>" with `hint`, or "is not valid JSON: …" with the parser's position.
+nlohmann::json readJsonFile(const std::string& path, const std::string& what = "file",
+                            const std::string& hint = "check the path and its permissions");
+
 /// Reads one JSON object of a configuration file, key by key, with validation that names the key
 /// by its full path (e.g. `channels[2].range`) and says what is allowed. Every read marks the key
 /// as known; `finish()` then rejects any key that was never read (a typo must not be silently

@@ -9,7 +9,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <map>
 #include <sstream>
@@ -300,16 +299,7 @@ ShotSetup parseSetup(const json& document, const std::string& sourceName,
 }
 
 ShotSetup loadSetupFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw InputError(path, "cannot open the setup file", "check the path given with --setup");
-  }
-  json document;
-  try {
-    document = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw InputError(path, std::string("not valid JSON: ") + e.what());
-  }
+  const json document = readJsonFile(path, "setup file", "check the path given with --setup");
   try {
     return parseSetup(document, path, absoluteDirectory(fs::path(path).parent_path()));
   } catch (const InputError& e) {
