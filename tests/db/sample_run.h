@@ -219,6 +219,7 @@ class ScratchDir {
   ScratchDir& operator=(const ScratchDir&) = delete;
 
   std::string path(const std::string& name = "runs.sqlite") const { return (dir_ / name).string(); }
+  const std::filesystem::path& dir() const { return dir_; }
 
  private:
   std::filesystem::path dir_;

@@ -17,6 +17,7 @@
 #include "model/error.h"
 #include "model/units.h"
 #include "rig/shot_products.h"
+#include "tests/db/sample_run.h"
 #include "tests/support/cases.h"
 #include "tests/support/simulated_run.h"
 
@@ -25,25 +26,6 @@ namespace {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
-
-class ScratchDir {
- public:
-  ScratchDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("ats_report_" + std::string(info->test_suite_name()) + "_" +
-                                        info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  ~ScratchDir() { fs::remove_all(dir_); }
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  const fs::path& dir() const { return dir_; }
-
- private:
-  fs::path dir_;
-};
 
 /// A stored-looking simulated shot with everything a report shows, made once.
 const db::RunRecord& reportedRun() {
@@ -90,7 +72,7 @@ std::string readFile(const std::string& path) {
 }
 
 std::string reportOf(const db::RunRecord& run, const ShotProducts& products) {
-  ScratchDir dir;
+  db::test::ScratchDir dir;
   const std::string path = dir.path("run.html");
   writeReport(run, products, path);
   return readFile(path);
@@ -225,7 +207,7 @@ TEST(ReportHtml, AMisfireStillGetsAReportWithItsProblemAndTheRecordedChannels) {
 // --- the file
 
 TEST(ReportFile, AFolderThatDoesNotExistIsAnErrorNamingThePath) {
-  ScratchDir dir;
+  db::test::ScratchDir dir;
   const std::string path = (dir.dir() / "no-such-folder" / "run-7.html").string();
   try {
     writeReport(reportedRun(), reportedProducts(), path);
@@ -237,7 +219,7 @@ TEST(ReportFile, AFolderThatDoesNotExistIsAnErrorNamingThePath) {
 }
 
 TEST(ReportFile, ReplacesAnOldReportAndLeavesNoTemporaryFile) {
-  ScratchDir dir;
+  db::test::ScratchDir dir;
   const std::string path = dir.path("run-7.html");
   {
     std::ofstream old(path);

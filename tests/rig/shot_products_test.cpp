@@ -17,6 +17,7 @@
 #include "model/case_file.h"
 #include "model/error.h"
 #include "model/units.h"
+#include "tests/db/sample_run.h"
 #include "tests/support/cases.h"
 #include "tests/support/simulated_run.h"
 
@@ -25,25 +26,6 @@ namespace {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
-
-/// A folder of its own per test, removed afterwards.
-class ScratchDir {
- public:
-  ScratchDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("ats_rig_" + std::string(info->test_suite_name()) + "_" +
-                                        info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  ~ScratchDir() { fs::remove_all(dir_); }
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
- private:
-  fs::path dir_;
-};
 
 model::Case atsCase() {
   return test::shippedCase("bag_a_ats.case.json");
@@ -284,7 +266,7 @@ TEST(ShotProducts, PredictionRecordHasItsSeriesRowsAndTheCaseItRan) {
 }
 
 TEST(ShotProducts, StoredProductsShowInTheRunsList) {
-  ScratchDir dir;
+  db::test::ScratchDir dir;
   db::Database database = db::Database::open(dir.path("runs.sqlite"));
   db::RunStore store(database);
   const std::int64_t id = store.insertRun(shot(1));
@@ -321,7 +303,7 @@ TEST(ShotProducts, AMisfireYieldsProblemsNotProductsAndStoresNothing) {
   EXPECT_NE(p.problems[0].find("P1 did not fall"), std::string::npos) << p.problems[0];
   EXPECT_NE(p.problems[0].find("the reservoir did not empty"), std::string::npos) << p.problems[0];
 
-  ScratchDir dir;
+  db::test::ScratchDir dir;
   db::Database database = db::Database::open(dir.path("runs.sqlite"));
   db::RunStore store(database);
   const std::int64_t id = store.insertRun(run);
@@ -404,7 +386,7 @@ TEST(ShotProducts, ACaseThatCannotPredictAShotLeavesTheAnalysisStored) {
   EXPECT_TRUE(d.metrics["model_peak_target_velocity_m_s"].is_null());
   EXPECT_TRUE(d.metrics["/iso18571/velocity"_json_pointer].is_null());
 
-  ScratchDir dir;
+  db::test::ScratchDir dir;
   db::Database database = db::Database::open(dir.path("runs.sqlite"));
   db::RunStore store(database);
   const std::int64_t id = store.insertRun(shot(1));
