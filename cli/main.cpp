@@ -36,12 +36,9 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "Log only errors");
 
   std::vector<ats::cli::Command> commands = {
-      ats::cli::addSimulateCommand(app),
-      ats::cli::addTankCommand(app),
-      ats::cli::addCalibrateCommand(app),
-      ats::cli::addDaqCommand(app),
-      ats::cli::addShotCommand(app),
-      ats::cli::addReportCommand(app),
+      ats::cli::addSimulateCommand(app),  ats::cli::addTankCommand(app),
+      ats::cli::addCalibrateCommand(app), ats::cli::addDaqCommand(app),
+      ats::cli::addShotCommand(app),      ats::cli::addReportCommand(app),
   };
   for (auto& command : ats::cli::addRunsCommands(app))
     commands.push_back(std::move(command));
