@@ -16,12 +16,6 @@ using nlohmann::json;
 
 constexpr const char* kNotMeasured = "not measured: the baseline acquisition failed (see DAQ)";
 
-std::string fixed(double value, int decimals) {
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(decimals) << value;
-  return out.str();
-}
-
 // A fraction as a percentage with up to three significant figures: 0.03 → "3 %".
 std::string percentText(double fraction) {
   std::ostringstream out;
@@ -31,14 +25,14 @@ std::string percentText(double fraction) {
 
 std::string bytesText(double bytes) {
   if (bytes >= 1e12)
-    return fixed(bytes / 1e12, 2) + " TB";
+    return fixedText(bytes / 1e12, 2) + " TB";
   if (bytes >= 1e9)
-    return fixed(bytes / 1e9, 1) + " GB";
+    return fixedText(bytes / 1e9, 1) + " GB";
   if (bytes >= 1e6)
-    return fixed(bytes / 1e6, 1) + " MB";
+    return fixedText(bytes / 1e6, 1) + " MB";
   if (bytes >= 1e3)
-    return fixed(bytes / 1e3, 1) + " kB";
-  return fixed(bytes, 0) + " bytes";
+    return fixedText(bytes / 1e3, 1) + " kB";
+  return fixedText(bytes, 0) + " bytes";
 }
 
 /// Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant's days_from_civil): pure
@@ -162,7 +156,7 @@ CheckItem checkDaq(const CheckInputs& in) {
   std::string value = std::to_string(in.baselineScansRead) + " of " +
                       std::to_string(in.baselineScansExpected) + " baseline scans";
   if (in.scan && in.scan->grantedPeriodNs > 0) {
-    value += " at " + fixed(in.scan->grantedRateHz(), 1) + " Hz";
+    value += " at " + fixedText(in.scan->grantedRateHz(), 1) + " Hz";
     item.measured["rate_Hz"] = in.scan->grantedRateHz();
   }
   if (in.daqError) {
@@ -230,19 +224,20 @@ CheckItem checkSampleRate(const CheckInputs& in) {
   const double requested = in.scan->requestedPeriodNs > 0 ? in.scan->requestedRateHz() : granted;
   item.measured["granted_Hz"] = granted;
   item.measured["requested_Hz"] = requested;
-  item.value = fixed(granted, 1) + " Hz granted (" + fixed(requested, 1) + " Hz requested); CFC " +
-               std::to_string(in.analysisCfc) + " needs at least " + fixed(required, 0) + " Hz";
+  item.value = fixedText(granted, 1) + " Hz granted (" + fixedText(requested, 1) +
+               " Hz requested); CFC " + std::to_string(in.analysisCfc) + " needs at least " +
+               fixedText(required, 0) + " Hz";
   if (!(granted >= required)) {
     flag(item, CheckState::Fail,
-         fixed(granted, 1) + " Hz is below the " + fixed(required, 0) + " Hz that CFC " +
+         fixedText(granted, 1) + " Hz is below the " + fixedText(required, 0) + " Hz that CFC " +
              std::to_string(in.analysisCfc) + " needs (6 × its −3 dB frequency of " +
-             fixed(*f3, 0) +
+             fixedText(*f3, 0) +
              " Hz, SAE J211-1): raise ai.scan_rate_Hz in the rig file, or analyse with a "
              "lower CFC");
   }
   if (granted < 0.99 * requested) {
     flag(item, CheckState::Warn,
-         "the device grants " + fixed(granted, 1) + " Hz for the " + fixed(requested, 1) +
+         "the device grants " + fixedText(granted, 1) + " Hz for the " + fixedText(requested, 1) +
              " Hz requested (" + percentText(1.0 - granted / requested) +
              " low): the shot is recorded and analysed at the granted rate; set "
              "ai.scan_rate_Hz to a rate the device can give");
@@ -421,7 +416,7 @@ CheckItem checkReservoirPressure(const CheckInputs& in) {
   const double setpoint = in.setup->reservoirPressureGaugePa;
   item.measured["setpoint_gauge_Pa"] = setpoint;
   const std::string setpointText =
-      "setpoint " + fixed(units::paToPsi(setpoint), 1) + " psig ±" + percentText(tolerance);
+      "setpoint " + fixedText(units::paToPsi(setpoint), 1) + " psig ±" + percentText(tolerance);
   if (b == nullptr) {
     item.value = "not measured, " + setpointText;
     return item;

@@ -52,18 +52,6 @@ std::string esc(std::string_view text) {
   return out;
 }
 
-/// `value` with `decimals` digits after the point ("-0" printed as "0").
-std::string fixed(double value, int decimals) {
-  if (!std::isfinite(value))
-    return "—";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", std::max(0, decimals), value);
-  std::string text = buffer;
-  if (text.find_first_not_of("-0.") == std::string::npos && text.front() == '-')
-    text.erase(0, 1);
-  return text;
-}
-
 std::string significant(double value, int digits) {
   if (!std::isfinite(value))
     return "—";
@@ -75,10 +63,10 @@ std::string significant(double value, int digits) {
 // Lab units first, SI beside them: pressure, acceleration and length as everywhere
 // (rig/shot_setup.h); velocity as the result tables show it.
 std::string velocityText(double mps) {
-  return fixed(units::mPerSToFtPerS(mps), 2) + " ft/s (" + fixed(mps, 3) + " m/s)";
+  return fixedText(units::mPerSToFtPerS(mps), 2) + " ft/s (" + fixedText(mps, 3) + " m/s)";
 }
 std::string msText(double s) {
-  return fixed(s * 1e3, 2) + " ms";
+  return fixedText(s * 1e3, 2) + " ms";
 }
 
 std::string jsonText(const json& value) {
@@ -105,7 +93,7 @@ const json* at(const json& document, const std::string& pointer) {
 }
 
 std::string ratingText(double total, const char* grade) {
-  return fixed(total, 3) + " (" + grade + ")";
+  return fixedText(total, 3) + " (" + grade + ")";
 }
 
 // --- tables --------------------------------------------------------------------------------
@@ -242,11 +230,11 @@ void writePlot(std::ostringstream& out, const Plot& plot) {
   out << "<g fill=\"#222\" text-anchor=\"middle\">";
   for (const double t : xa.ticks)
     out << "<text x=\"" << px(sx(t)) << "\" y=\"" << px(kTop + kPlotH + 14) << "\">"
-        << fixed(t, xa.decimals) << "</text>";
+        << fixedText(t, xa.decimals) << "</text>";
   out << "</g>\n<g fill=\"#222\" text-anchor=\"end\">";
   for (const double t : ya.ticks)
     out << "<text x=\"" << px(kLeft - 5) << "\" y=\"" << px(sy(t) + 4) << "\">"
-        << fixed(t, ya.decimals) << "</text>";
+        << fixedText(t, ya.decimals) << "</text>";
   out << "</g>\n";
   out << "<text x=\"" << px(kLeft + kPlotW / 2) << "\" y=\"" << px(kHeight - 8)
       << "\" text-anchor=\"middle\">" << esc(plot.xLabel) << "</text>\n";
@@ -467,17 +455,17 @@ void setupSection(std::ostringstream& out, const db::RunRecord& run) {
       {"/bag/id", "bag", nullptr},
       {"/bag/case", "bag case file", nullptr},
       {"/bag/leak_area_m2", "leak area (vents + leakage)",
-       [](double v) { return fixed(v * 1e6, 1) + " mm² (" + significant(v, 4) + " m²)"; }},
+       [](double v) { return fixedText(v * 1e6, 1) + " mm² (" + significant(v, 4) + " m²)"; }},
       {"/target/name", "target", nullptr},
-      {"/target/mass_kg", "target mass", [](double v) { return fixed(v, 2) + " kg"; }},
+      {"/target/mass_kg", "target mass", [](double v) { return fixedText(v, 2) + " kg"; }},
       {"/target/standoff_m", "standoff", [](double v) { return lengthText(v); }},
       {"/reservoir/pressure_gauge_Pa", "reservoir setpoint",
        [](double v) { return pressureText(v); }},
       {"/reservoir/orifice_diameter_m", "orifice diameter", [](double v) { return lengthText(v); }},
       {"/reservoir/volume_m3", "reservoir volume",
-       [](double v) { return fixed(v * 1e3, 2) + " L (" + significant(v, 4) + " m³)"; }},
+       [](double v) { return fixedText(v * 1e3, 2) + " L (" + significant(v, 4) + " m³)"; }},
       {"/reservoir/temperature_K", "reservoir temperature",
-       [](double v) { return fixed(v, 1) + " K"; }},
+       [](double v) { return fixedText(v, 1) + " K"; }},
       {"/diaphragm", "diaphragm", nullptr},
       {"/vents", "vents", nullptr},
       {"/rig", "rig file", nullptr},
@@ -503,7 +491,7 @@ void setupSection(std::ostringstream& out, const db::RunRecord& run) {
   if (const json* name = at(run.header.rig, "/name"))
     t.row({"rig", jsonText(*name)});
   const double rate = run.header.sampleRateHz;
-  t.row({"sample rate", fixed(rate, 1) + " Hz per channel"});
+  t.row({"sample rate", fixedText(rate, 1) + " Hz per channel"});
   t.row({"pre-trigger",
          std::to_string(run.header.pretriggerScans) + " scans" +
              (rate > 0 ? " (" + msText(static_cast<double>(run.header.pretriggerScans) / rate) + ")"
@@ -595,8 +583,8 @@ void metricsSection(std::ostringstream& out, const analysis::ShotAnalysis& a,
   t.row({"peak acceleration", accelerationText(m.peakAccelerationMS2),
          "at " + msText(m.timeOfPeakAccelerationS)});
   t.row({"peak target kinetic energy",
-         a.targetMassKg > 0 ? fixed(m.peakTargetKineticEnergyJ, 1) + " J" : "—",
-         a.targetMassKg > 0 ? "½ M v², M = " + fixed(a.targetMassKg, 2) + " kg"
+         a.targetMassKg > 0 ? fixedText(m.peakTargetKineticEnergyJ, 1) + " J" : "—",
+         a.targetMassKg > 0 ? "½ M v², M = " + fixedText(a.targetMassKg, 2) + " kg"
                             : "target mass unknown"});
   if (!a.p1Pa.empty()) {
     t.row({"P1 at T0", pressureText(m.reservoirPressureAtT0Pa), "mean of the 10 ms before T0"});
@@ -628,17 +616,17 @@ void ratingsSection(std::ostringstream& out, const analysis::Prediction* p,
   out << "<p>The model ran from the measured P1 at T0, "
       << esc(pressureText(c.reservoir.pressureGaugePa)) << ", with orifice "
       << esc(lengthText(c.reservoir.orificeDiameterM)) << ", target "
-      << esc(fixed(c.target.massKg, 2)) << " kg at standoff " << esc(lengthText(c.target.standoffM))
-      << " (" << esc(kModelVersion) << ").</p>\n";
+      << esc(fixedText(c.target.massKg, 2)) << " kg at standoff "
+      << esc(lengthText(c.target.standoffM)) << " (" << esc(kModelVersion) << ").</p>\n";
   HtmlTable t(out, {"curve", "rating R", "grade", "corridor Z", "phase E_P", "magnitude E_M",
                     "slope E_S", "rated over"});
   const std::pair<const char*, const analysis::Iso18571Rating*> curves[] = {
       {"target velocity", &p->velocityRating}, {"bag pressure P2", &p->bagPressureRating}};
   for (const auto& [name, rating] : curves) {
     const analysis::Iso18571Rating& r = *rating;
-    t.row({name, fixed(r.total, 3), r.grade(), fixed(r.corridor, 3), fixed(r.phase, 3),
-           fixed(r.magnitude, 3), fixed(r.slope, 3),
-           fixed(r.startS * 1e3, 0) + "–" + fixed(r.endS * 1e3, 0) + " ms from T0"},
+    t.row({name, fixedText(r.total, 3), r.grade(), fixedText(r.corridor, 3), fixedText(r.phase, 3),
+           fixedText(r.magnitude, 3), fixedText(r.slope, 3),
+           fixedText(r.startS * 1e3, 0) + "–" + fixedText(r.endS * 1e3, 0) + " ms from T0"},
           {}, {"", "num", "grade-" + std::string(r.grade()), "num", "num", "num", "num"});
   }
 }
@@ -659,8 +647,9 @@ void eventsSection(std::ostringstream& out, const db::RunRecord& run,
   for (const auto& e : run.events) {
     const bool hasScan = e.scan >= 0;
     t.row({e.utc, hasScan ? std::to_string(e.scan) : "—",
-           hasScan && zero && rate > 0 ? fixed(static_cast<double>(e.scan - *zero) / rate * 1e3, 1)
-                                       : "—",
+           hasScan && zero && rate > 0
+               ? fixedText(static_cast<double>(e.scan - *zero) / rate * 1e3, 1)
+               : "—",
            e.kind, e.message});
   }
 }

@@ -7,6 +7,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iomanip>
@@ -26,12 +27,6 @@ using nlohmann::json;
 
 constexpr const char* kHint = "see config/README.md for the setup-file keys";
 
-std::string fixed(double value, int decimals) {
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(decimals) << value;
-  return out.str();
-}
-
 // The shortest text that reads back as `value` (28.6, 0.05, 1e-05).
 std::string shortest(double value) {
   std::array<char, 32> buffer{};
@@ -43,19 +38,19 @@ std::string shortest(double value) {
 std::string siPressure(double pa) {
   const double magnitude = std::fabs(pa);
   if (magnitude >= 1e6)
-    return fixed(pa / 1e6, 3) + " MPa";
+    return fixedText(pa / 1e6, 3) + " MPa";
   if (magnitude >= 1e3)
-    return fixed(pa / 1e3, magnitude >= 1e5 ? 1 : 2) + " kPa";
-  return fixed(pa, magnitude >= 100 ? 0 : (magnitude >= 10 ? 1 : 2)) + " Pa";
+    return fixedText(pa / 1e3, magnitude >= 1e5 ? 1 : 2) + " kPa";
+  return fixedText(pa, magnitude >= 100 ? 0 : (magnitude >= 10 ? 1 : 2)) + " Pa";
 }
 
 std::string siLength(double m) {
-  return std::fabs(m) < 1.0 ? fixed(m * 1e3, 1) + " mm" : fixed(m, 3) + " m";
+  return std::fabs(m) < 1.0 ? fixedText(m * 1e3, 1) + " mm" : fixedText(m, 3) + " m";
 }
 
 std::string areaText(double m2) {
   const double m2PerIn2 = units::kMetrePerInch * units::kMetrePerInch;
-  return fixed(m2 / m2PerIn2, 3) + " in² (" + fixed(m2 * 1e4, 1) + " cm²)";
+  return fixedText(m2 / m2PerIn2, 3) + " in² (" + fixedText(m2 * 1e4, 1) + " cm²)";
 }
 
 enum class Kind { Text, Number, OptionalNumber, TextList };
@@ -232,17 +227,28 @@ const std::vector<std::string>& overriddenKeys() {
 
 }  // namespace
 
+std::string fixedText(double value, int decimals) {
+  if (!std::isfinite(value))
+    return "—";
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", std::max(0, decimals), value);
+  std::string text = buffer;
+  if (text.find_first_not_of("-0.") == std::string::npos && text.front() == '-')
+    text.erase(0, 1);
+  return text;
+}
+
 std::string pressureText(double pa, int psiDecimals, bool gauge) {
-  return fixed(units::paToPsi(pa), psiDecimals) + (gauge ? " psig (" : " psi (") + siPressure(pa) +
-         ")";
+  return fixedText(units::paToPsi(pa), psiDecimals) + (gauge ? " psig (" : " psi (") +
+         siPressure(pa) + ")";
 }
 
 std::string accelerationText(double mPerS2, int gDecimals) {
-  return fixed(units::mPerS2ToG(mPerS2), gDecimals) + " g (" + fixed(mPerS2, 2) + " m/s²)";
+  return fixedText(units::mPerS2ToG(mPerS2), gDecimals) + " g (" + fixedText(mPerS2, 2) + " m/s²)";
 }
 
 std::string lengthText(double m, int inchDecimals) {
-  return fixed(m / units::kMetrePerInch, inchDecimals) + " in (" + siLength(m) + ")";
+  return fixedText(m / units::kMetrePerInch, inchDecimals) + " in (" + siLength(m) + ")";
 }
 
 ShotSetup parseSetup(const json& document, const std::string& sourceName,

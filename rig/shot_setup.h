@@ -77,6 +77,8 @@ nlohmann::json setupJson(const ShotSetup& setup);
 
 /// Display texts in the lab's units with SI beside them (ARCHITECTURE.md §4), for the messages
 /// and values of the setup checks and the checklist; conversions from model/units.h.
+/// `value` with `decimals` digits after the point ("-0" printed as "0", not finite as "—").
+std::string fixedText(double value, int decimals);
 /// A pressure: "45.0 psig (310.3 kPa)" (`gauge` false: "1.20 psi (8.27 kPa)", for offsets and
 /// noise, which are differences).
 std::string pressureText(double pa, int psiDecimals = 1, bool gauge = true);
