@@ -1,5 +1,6 @@
 # The Qt layer, as a library so the GUI tests drive the same widgets (ARCHITECTURE.md §3).
 add_library(ats_gui STATIC
+  display_units.cpp
   log_panel.cpp
   main_window.cpp
   model_bench.cpp
