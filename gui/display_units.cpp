@@ -27,11 +27,11 @@ double siPerDisplayUnit(UnitSystem system, Quantity quantity) {
   return 1.0;
 }
 
-/// `value` with three significant digits, never in exponent form (689 kPa, 7.01 m/s, 1030 kPa).
-QString threeSignificant(double value) {
+/// `value` with `digits` significant digits, never in exponent form (689 kPa, 7.01 m/s).
+QString significant(double value, int digits) {
   const double magnitude = std::abs(value);
   const int decimals = magnitude > 0 && std::isfinite(magnitude)
-                           ? std::max(0, 2 - int(std::floor(std::log10(magnitude))))
+                           ? std::max(0, digits - 1 - int(std::floor(std::log10(magnitude))))
                            : 0;
   return QString::number(value, 'f', decimals);
 }
@@ -54,7 +54,7 @@ QString unitSymbol(UnitSystem system, Quantity quantity) {
   const bool lab = system == UnitSystem::Lab;
   switch (quantity) {
     case Quantity::GaugePressure:
-      return lab ? "psig" : "kPa (gauge)";
+      return lab ? "psig" : "kPag";
     case Quantity::Pressure:
       return lab ? "psi" : "kPa";
     case Quantity::Velocity:
@@ -74,8 +74,13 @@ QString valueText(UnitSystem system, Quantity quantity, double si, int decimals)
   return QString("%1 %2 (%3 %4)")
       .arg(fromSi(system, quantity, si), 0, 'f', decimals)
       .arg(unitSymbol(system, quantity))
-      .arg(threeSignificant(fromSi(other, quantity, si)))
+      .arg(significant(fromSi(other, quantity, si), 3))
       .arg(unitSymbol(other, quantity));
+}
+
+QString otherSystemText(UnitSystem system, Quantity quantity, double si) {
+  const UnitSystem other = otherSystem(system);
+  return significant(fromSi(other, quantity, si), 4) + " " + unitSymbol(other, quantity);
 }
 
 QString systemKey(UnitSystem system) {
@@ -89,6 +94,13 @@ UnitSystem systemFromKey(const QString& key) {
 DisplayUnits& DisplayUnits::instance() {
   static DisplayUnits& units = *new DisplayUnits;  // lives as long as the QApplication
   return units;
+}
+
+std::vector<double> DisplayUnits::fromSi(Quantity quantity, const std::vector<double>& si) const {
+  std::vector<double> shown(si.size());
+  const double factor = siPerDisplayUnit(system_, quantity);
+  std::transform(si.begin(), si.end(), shown.begin(), [factor](double v) { return v / factor; });
+  return shown;
 }
 
 void DisplayUnits::setSystem(UnitSystem system) {

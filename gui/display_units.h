@@ -1,5 +1,7 @@
 #pragma once
 
+#include <vector>
+
 #include <QObject>
 #include <QString>
 
@@ -13,7 +15,7 @@ enum class UnitSystem { Lab, SI };
 
 /// What a number measures, for choosing its display unit.
 enum class Quantity {
-  GaugePressure,  ///< Pa gauge → psig | kPa (gauge)
+  GaugePressure,  ///< Pa gauge → psig | kPag
   Pressure,       ///< a pressure difference or rise → psi | kPa
   Velocity,       ///< m/s → ft/s | m/s
   Acceleration,   ///< m/s² → g | m/s²
@@ -30,6 +32,9 @@ QString unitSymbol(UnitSystem system, Quantity quantity);
 /// "23.0 ft/s (7.01 m/s)": the value in `system` with `decimals` digits, and in the other
 /// system beside it in brackets with 3 significant digits (never in exponent form).
 QString valueText(UnitSystem system, Quantity quantity, double si, int decimals);
+
+/// `si` in the other system than `system`, 4 significant digits: "101.6 mm", "4.000 in".
+QString otherSystemText(UnitSystem system, Quantity quantity, double si);
 
 /// "lab" / "si", as stored in QSettings under `display/units`; parse falls back to Lab.
 QString systemKey(UnitSystem system);
@@ -53,6 +58,15 @@ class DisplayUnits : public QObject {
   QString text(Quantity quantity, double si, int decimals) const {
     return valueText(system_, quantity, si, decimals);
   }
+  QString inOtherSystem(Quantity quantity, double si) const {
+    return otherSystemText(system_, quantity, si);
+  }
+  /// An axis or column title: "velocity (ft/s)".
+  QString titled(const QString& what, Quantity quantity) const {
+    return what + " (" + unit(quantity) + ")";
+  }
+  /// Every value of `si` in the display unit.
+  std::vector<double> fromSi(Quantity quantity, const std::vector<double>& si) const;
 
  signals:
   void changed();

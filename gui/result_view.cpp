@@ -17,8 +17,8 @@
 #include <QUrl>
 #include <QVBoxLayout>
 
+#include "gui/display_units.h"
 #include "gui/plot.h"
-#include "model/units.h"
 #include "rig/shot_products.h"
 
 namespace ats::gui {
@@ -53,8 +53,9 @@ class CornerPlacer : public QObject {
   QWidget* button_;
 };
 
-Plot* makePlot(const QString& name, const QString& title, const QString& yLabel, QWidget* parent) {
-  auto* plot = new Plot(title, "time from T0 (ms)", yLabel, parent);
+/// A result plot; its value axis is titled in the display units (ResultView::titleValueAxes).
+Plot* makePlot(const QString& name, const QString& title, QWidget* parent) {
+  auto* plot = new Plot(title, "time from T0 (ms)", "", parent);
   plot->setObjectName(name);
   auto* button = new QToolButton(plot);
   button->setObjectName(name + "Export");
@@ -103,21 +104,18 @@ QString qs(const std::string& s) {
   return QString::fromStdString(s);
 }
 
+const DisplayUnits& shown() {
+  return DisplayUnits::instance();
+}
+
 QString pressure(double pa) {
-  return qs(rig::pressureText(pa, 2));
+  return shown().text(Quantity::GaugePressure, pa, 2);
 }
 
-std::vector<double> scaled(const std::vector<double>& values, double (*f)(double)) {
-  std::vector<double> out(values.size());
-  std::transform(values.begin(), values.end(), out.begin(), f);
+std::vector<double> inMs(const std::vector<double>& seconds) {
+  std::vector<double> out(seconds.size());
+  std::transform(seconds.begin(), seconds.end(), out.begin(), [](double s) { return s * 1000; });
   return out;
-}
-
-double toMs(double s) {
-  return s * 1000;
-}
-double toFtPerS(double mPerS) {
-  return units::mPerSToFtPerS(mPerS);
 }
 
 /// Sets the curve, decimated (rig::plotDecimation) when it is long.
@@ -157,9 +155,7 @@ std::pair<double, double> peakFromT0(const std::vector<double>& timeS,
 }  // namespace
 
 QString velocityText(double mPerS) {
-  return QString("%1 ft/s (%2 m/s)")
-      .arg(units::mPerSToFtPerS(mPerS), 0, 'f', 1)
-      .arg(mPerS, 0, 'f', 2);
+  return shown().text(Quantity::Velocity, mPerS, 1);
 }
 
 QString millisecondsText(double s) {
@@ -202,9 +198,10 @@ ResultView::ResultView(QWidget* parent) : QWidget(parent) {
 
   auto* plots = new QSplitter(Qt::Horizontal, split);
   plots->setObjectName("plotSplitter");
-  pressure_ = makePlot("pressurePlot", "Pressures P1, P2", "pressure (psig)", plots);
-  acceleration_ = makePlot("accelerationPlot", "Target acceleration", "acceleration (g)", plots);
-  velocity_ = makePlot("velocityPlot", "Target velocity", "velocity (ft/s)", plots);
+  pressure_ = makePlot("pressurePlot", "Pressures P1, P2", plots);
+  acceleration_ = makePlot("accelerationPlot", "Target acceleration", plots);
+  velocity_ = makePlot("velocityPlot", "Target velocity", plots);
+  titleValueAxes();
   split->addWidget(plots);
 
   auto* bottom = new QWidget(split);
@@ -251,15 +248,32 @@ ResultView::ResultView(QWidget* parent) : QWidget(parent) {
   liveTimer_->setSingleShot(true);
   liveTimer_->setInterval(kRepaintIntervalMs);
   connect(liveTimer_, &QTimer::timeout, this, &ResultView::replotLive);
+  connect(&DisplayUnits::instance(), &DisplayUnits::changed, this, &ResultView::redrawInNewUnits);
+}
+
+void ResultView::titleValueAxes() {
+  pressure_->setAxisTitle(QwtPlot::yLeft, shown().titled("pressure", Quantity::GaugePressure));
+  acceleration_->setAxisTitle(QwtPlot::yLeft,
+                              shown().titled("acceleration", Quantity::Acceleration));
+  velocity_->setAxisTitle(QwtPlot::yLeft, shown().titled("velocity", Quantity::Velocity));
+}
+
+void ResultView::redrawInNewUnits() {
+  titleValueAxes();
+  if (live_)
+    replotLive();
+  else if (shownResult_)
+    showResult(ShotResult(*shownResult_));
 }
 
 void ResultView::clear() {
   live_ = false;
   liveTimer_->stop();
+  shownResult_.reset();
   liveTimeMs_.clear();
-  liveP1Psig_.clear();
-  liveP2Psig_.clear();
-  liveAccelerationG_.clear();
+  liveP1Pa_.clear();
+  liveP2Pa_.clear();
+  liveAccelerationMS2_.clear();
   for (Plot* plot : {pressure_, acceleration_, velocity_}) {
     plot->clearCurves();
     plot->setAxisTitle(QwtPlot::xBottom, "time from T0 (ms)");
@@ -291,9 +305,9 @@ void ResultView::addLiveFrame(const LiveFrame& frame) {
     return;
   for (std::size_t i = 0; i < frame.timeS.size(); ++i) {
     liveTimeMs_.push_back(frame.timeS[i] * 1000);
-    liveP1Psig_.push_back(units::paToPsi(frame.p1Pa[i]));
-    liveP2Psig_.push_back(units::paToPsi(frame.p2Pa[i]));
-    liveAccelerationG_.push_back(units::mPerS2ToG(frame.accelerationMS2[i]));
+    liveP1Pa_.push_back(frame.p1Pa[i]);
+    liveP2Pa_.push_back(frame.p2Pa[i]);
+    liveAccelerationMS2_.push_back(frame.accelerationMS2[i]);
   }
   if (frame.scansExpected > 0)
     status_->setText(
@@ -305,9 +319,13 @@ void ResultView::addLiveFrame(const LiveFrame& frame) {
 void ResultView::replotLive() {
   if (!live_)
     return;
-  pressure_->setCurve("P1", liveTimeMs_, liveP1Psig_, measuredPen(0));
-  pressure_->setCurve("P2", liveTimeMs_, liveP2Psig_, measuredPen(1));
-  acceleration_->setCurve("acceleration", liveTimeMs_, liveAccelerationG_, measuredPen(2));
+  pressure_->setCurve("P1", liveTimeMs_, shown().fromSi(Quantity::GaugePressure, liveP1Pa_),
+                      measuredPen(0));
+  pressure_->setCurve("P2", liveTimeMs_, shown().fromSi(Quantity::GaugePressure, liveP2Pa_),
+                      measuredPen(1));
+  acceleration_->setCurve("acceleration", liveTimeMs_,
+                          shown().fromSi(Quantity::Acceleration, liveAccelerationMS2_),
+                          measuredPen(2));
 }
 
 void ResultView::showResult(const ShotResult& result) {
@@ -317,6 +335,7 @@ void ResultView::showResult(const ShotResult& result) {
     status_->setText(QString("Ended %1: nothing was acquired.").arg(rig::toString(result.outcome)));
     return;
   }
+  shownResult_ = result;
   const db::RunRecord& record = *result.record;
   QString status = QString("<b>Run %1</b> — %2").arg(record.id).arg(db::toString(record.status));
   if (!result.reportPath.isEmpty())
@@ -346,19 +365,22 @@ void ResultView::showCurves(const ShotResult& result) {
   const rig::ShotProducts& products = result.products;
   if (products.analysis) {
     const analysis::ShotAnalysis& a = *products.analysis;
-    const std::vector<double> t = scaled(a.timeS, toMs);
-    setCurve(*pressure_, "P1", t, scaled(a.p1Pa, units::paToPsi), measuredPen(0));
-    setCurve(*pressure_, "P2", t, scaled(a.p2Pa, units::paToPsi), measuredPen(1));
-    setCurve(*acceleration_, "acceleration", t, scaled(a.accelerationMS2, units::mPerS2ToG),
-             measuredPen(2));
-    setCurve(*velocity_, "velocity", t, scaled(a.velocityMS, toFtPerS), measuredPen(0));
+    const std::vector<double> t = inMs(a.timeS);
+    setCurve(*pressure_, "P1", t, shown().fromSi(Quantity::GaugePressure, a.p1Pa), measuredPen(0));
+    setCurve(*pressure_, "P2", t, shown().fromSi(Quantity::GaugePressure, a.p2Pa), measuredPen(1));
+    setCurve(*acceleration_, "acceleration", t,
+             shown().fromSi(Quantity::Acceleration, a.accelerationMS2), measuredPen(2));
+    setCurve(*velocity_, "velocity", t, shown().fromSi(Quantity::Velocity, a.velocityMS),
+             measuredPen(0));
     if (products.prediction) {
       const analysis::Prediction& p = *products.prediction;
-      const std::vector<double> tm = scaled(p.timeS, toMs);
-      setCurve(*pressure_, "P1 model", tm, scaled(p.reservoirPressurePa, units::paToPsi),
+      const std::vector<double> tm = inMs(p.timeS);
+      setCurve(*pressure_, "P1 model", tm,
+               shown().fromSi(Quantity::GaugePressure, p.reservoirPressurePa), modelPen(0));
+      setCurve(*pressure_, "P2 model", tm, shown().fromSi(Quantity::GaugePressure, p.bagPressurePa),
+               modelPen(1));
+      setCurve(*velocity_, "velocity model", tm, shown().fromSi(Quantity::Velocity, p.velocityMS),
                modelPen(0));
-      setCurve(*pressure_, "P2 model", tm, scaled(p.bagPressurePa, units::paToPsi), modelPen(1));
-      setCurve(*velocity_, "velocity model", tm, scaled(p.velocityMS, toFtPerS), modelPen(0));
     }
     return;
   }
@@ -367,22 +389,23 @@ void ResultView::showCurves(const ShotResult& result) {
   std::vector<double> t(record.scanCount());
   for (std::size_t i = 0; i < t.size(); ++i)
     t[i] = record.timeOfScanS(i) * 1000;
-  const auto channel = [&](const char* role, double (*f)(double)) {
+  const auto channel = [&](const char* role, Quantity quantity) {
     std::vector<double> values;
     for (const db::ChannelRecord& c : record.channels) {
       if (c.role == role) {
         for (std::size_t i = 0; i < c.size(); ++i)
-          values.push_back(f(c.engineering(i)));
+          values.push_back(c.engineering(i));
       }
     }
-    return values;
+    return shown().fromSi(quantity, values);
   };
   for (Plot* plot : {pressure_, acceleration_, velocity_})
     plot->setAxisTitle(QwtPlot::xBottom, "time (ms)");
-  setCurve(*pressure_, "P1", t, channel("reservoir_pressure", units::paToPsi), measuredPen(0));
-  setCurve(*pressure_, "P2", t, channel("bag_pressure", units::paToPsi), measuredPen(1));
-  setCurve(*acceleration_, "acceleration", t, channel("target_acceleration", units::mPerS2ToG),
-           measuredPen(2));
+  setCurve(*pressure_, "P1", t, channel("reservoir_pressure", Quantity::GaugePressure),
+           measuredPen(0));
+  setCurve(*pressure_, "P2", t, channel("bag_pressure", Quantity::GaugePressure), measuredPen(1));
+  setCurve(*acceleration_, "acceleration", t,
+           channel("target_acceleration", Quantity::Acceleration), measuredPen(2));
 }
 
 void ResultView::showMetrics(const rig::ShotProducts& products) {
@@ -422,7 +445,7 @@ void ResultView::showMetrics(const rig::ShotProducts& products) {
            {"P2 membrane peak",
             pressure(*m.membranePeakPa) + " at " + millisecondsText(*m.membraneTimeS), ""});
   addRow(*metrics_, {"peak target acceleration",
-                     qs(rig::accelerationText(m.peakAccelerationMS2, 1)) + " at " +
+                     shown().text(Quantity::Acceleration, m.peakAccelerationMS2, 1) + " at " +
                          millisecondsText(m.timeOfPeakAccelerationS),
                      ""});
   addRow(*metrics_, {"reservoir pressure P1 at T0", pressure(m.reservoirPressureAtT0Pa),

@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,8 +23,8 @@ class Plot;
 /// The shot screen's plots and result (issue 7 §1): live P1, P2 and acceleration while the
 /// shot acquires (appended frame by frame, the whole shot kept, repainted at most 25 times a
 /// second), then the result: P1/P2 with the model, acceleration, velocity with the model (time
-/// from T0 in ms, psig, g, ft/s), the metrics, the ISO 18571 ratings, the events and the
-/// counters, non-zero anomaly counters highlighted and named above the tables.
+/// from T0 in ms; values in the display units, DisplayUnits), the metrics, the ISO 18571 ratings,
+/// the events and the counters, non-zero anomaly counters highlighted and named above the tables.
 ///
 /// Object names: plots `pressurePlot`, `accelerationPlot`, `velocityPlot` (each with an
 /// `<plot>Export` button); tables `metrics`, `events`, `counters`; labels `score`,
@@ -49,6 +50,9 @@ class ResultView : public QWidget {
 
  private:
   void replotLive();
+  void titleValueAxes();
+  /// The display units changed: the live curves or the result shown again in the new ones.
+  void redrawInNewUnits();
   void showCurves(const ShotResult& result);
   void showMetrics(const rig::ShotProducts& products);
   void showScore(const rig::ShotProducts& products);
@@ -68,7 +72,8 @@ class ResultView : public QWidget {
   QTableWidget* counters_ = nullptr;
   /// Repaint coalescing (ARCHITECTURE.md §5.8): frames append here and start this timer.
   QTimer* liveTimer_ = nullptr;
-  std::vector<double> liveTimeMs_, liveP1Psig_, liveP2Psig_, liveAccelerationG_;
+  std::vector<double> liveTimeMs_, liveP1Pa_, liveP2Pa_, liveAccelerationMS2_;  // SI
+  std::optional<ShotResult> shownResult_;  ///< kept to redraw when the display units change
   bool live_ = false;
 };
 
@@ -81,7 +86,7 @@ bool isAnomalyCounter(const std::string& name);
 QStringList fillCountersTable(QTableWidget& table,
                               const std::map<std::string, std::int64_t>& counters);
 
-/// "21.9 ft/s (6.68 m/s)".
+/// "21.9 ft/s (6.68 m/s)" in the display units.
 QString velocityText(double mPerS);
 /// "12.3 ms".
 QString millisecondsText(double s);

@@ -35,16 +35,25 @@
 #include "db/database.h"
 #include "db/exchange.h"
 #include "db/run_store.h"
+#include "gui/display_units.h"
 #include "gui/plot.h"
 #include "gui/runs_model.h"
 #include "model/case_file.h"
 #include "model/error.h"
 #include "model/log.h"
-#include "model/units.h"
 #include "rig/shot_products.h"
 
 namespace ats::gui {
 namespace {
+
+/// A standoff in a curve's name: "4.0 in", "102 mm".
+QString lengthText(double metres) {
+  const DisplayUnits& units = DisplayUnits::instance();
+  const int digits = units.system() == UnitSystem::Lab ? 1 : 0;
+  return QString("%1 %2")
+      .arg(units.fromSi(Quantity::Length, metres), 0, 'f', digits)
+      .arg(units.unit(Quantity::Length));
+}
 
 using nlohmann::json;
 
@@ -109,16 +118,17 @@ QString setupValueText(const std::string& key, const json& value) {
   if (!value.is_number())
     return esc(value.dump());
   const double x = value.get<double>();
+  const DisplayUnits& units = DisplayUnits::instance();
   if (endsWith(key, "_gauge_Pa"))
-    return number(units::paToPsi(x), 2) + " psig (" + si(x) + " Pa)";
+    return units.text(Quantity::GaugePressure, x, 2);
   if (endsWith(key, "_Pa"))
-    return number(units::paToPsi(x), 2) + " psi (" + si(x) + " Pa)";
+    return units.text(Quantity::Pressure, x, 2);
   if (endsWith(key, "_m_s"))
-    return number(units::mPerSToFtPerS(x), 2) + " ft/s (" + si(x) + " m/s)";
+    return units.text(Quantity::Velocity, x, 2);
   if (endsWith(key, "_m"))
-    return number(x / units::kMetrePerInch, 3) + " in (" + si(x) + " m)";
+    return units.text(Quantity::Length, x, 3);
   if (endsWith(key, "_m2"))
-    return number(x / (units::kMetrePerInch * units::kMetrePerInch), 4) + " in² (" + si(x) + " m²)";
+    return units.text(Quantity::Area, x, 4);
   if (endsWith(key, "_m3"))
     return si(x * 1000) + " L (" + si(x) + " m³)";
   if (endsWith(key, "_kg"))
@@ -207,8 +217,10 @@ std::optional<model::Case> caseOf(const json& setup, const std::string& fallback
 }
 
 /// `values` scaled, in ms and the lab unit, decimated beyond kMaxCurvePoints.
+/// The curve of `values` (SI) in the display unit of `quantity` against ms from T0.
 void setCurve(Plot* plot, const QString& name, const std::vector<double>& timeS,
-              const std::vector<double>& values, double perUnit, const QPen& pen) {
+              const std::vector<double>& values, Quantity quantity, const QPen& pen) {
+  const double perUnit = toSi(DisplayUnits::instance().system(), quantity, 1.0);
   const std::size_t n = std::min(timeS.size(), values.size());
   std::vector<double> x, y;
   const auto add = [&](std::size_t i) {
@@ -364,8 +376,8 @@ void RunsBrowser::buildUi() {
     validator->setNotation(QDoubleValidator::StandardNotation);
     validator->setLocale(QLocale::c());
     edit->setValidator(validator);
-    edit->setToolTip("Standoff at least / at most, in inches (empty: any)");
   }
+  filterStandoffLabel_ = new QLabel(this);
   runCount_ = new QLabel(this);
   runCount_->setObjectName("runCount");
   connect(model_, &RunsModel::totalChanged, this, [this](qint64 total) {
@@ -380,7 +392,7 @@ void RunsBrowser::buildUi() {
   filters->addWidget(filterStatus_);
   filters->addWidget(filterOperator_);
   filters->addWidget(filterBag_);
-  filters->addWidget(new QLabel("Standoff (in)", this));
+  filters->addWidget(filterStandoffLabel_);
   filters->addWidget(filterStandoffMin_);
   filters->addWidget(filterStandoffMax_);
   filters->addWidget(runCount_);
@@ -407,7 +419,9 @@ void RunsBrowser::buildUi() {
       "00000",    "0000-00-00 00:00", "operator",    "Bag A #0000", "target name", "Standoff (in)",
       "P (psig)", "Orifice (in)",     "interrupted", "v (ft/s)",    "Score",       "tags"};
   for (int c = 0; c < RunsModel::ColumnCount; ++c)
-    header->resizeSection(c, fontMetrics().horizontalAdvance(kWidest[c]) + 24);
+    header->resizeSection(c, std::max(fontMetrics().horizontalAdvance(kWidest[c]),
+                                      fontMetrics().horizontalAdvance(RunsModel::columnTitle(c))) +
+                                 24);
   connect(header, &QHeaderView::sortIndicatorChanged, this,
           [this, header](int column, Qt::SortOrder order) {
             if (!RunsModel::sortKeyOf(column)) {
@@ -500,9 +514,9 @@ void RunsBrowser::buildUi() {
 
   // The overlay.
   // Measured solid, model dashed (the legend names each).
-  velocityPlot_ = new Plot("Target velocity", "time from T0 (ms)", "velocity (ft/s)", this);
+  velocityPlot_ = new Plot("Target velocity", "time from T0 (ms)", "", this);
   velocityPlot_->setObjectName("overlayVelocityPlot");
-  pressurePlot_ = new Plot("Bag pressure P2", "time from T0 (ms)", "P2 (psig)", this);
+  pressurePlot_ = new Plot("Bag pressure P2", "time from T0 (ms)", "", this);
   pressurePlot_->setObjectName("overlayPressurePlot");
 
   // The table above the plots, the opened run beside both (its events need the height).
@@ -527,6 +541,44 @@ void RunsBrowser::buildUi() {
   layout->addWidget(main, 1);
   layout->addLayout(actions);
   layout->addWidget(message_);
+
+  titleForDisplayUnits();
+  connect(&DisplayUnits::instance(), &DisplayUnits::changed, this, &RunsBrowser::applyDisplayUnits);
+}
+
+void RunsBrowser::titleForDisplayUnits() {
+  const DisplayUnits& units = DisplayUnits::instance();
+  filterStandoffLabel_->setText(units.titled("Standoff", Quantity::Length));
+  for (QLineEdit* edit : {filterStandoffMin_, filterStandoffMax_})
+    edit->setToolTip("Standoff at least / at most, in " + units.unit(Quantity::Length) +
+                     " (empty: any)");
+  velocityPlot_->setAxisTitle(QwtPlot::yLeft, units.titled("velocity", Quantity::Velocity));
+  pressurePlot_->setAxisTitle(QwtPlot::yLeft, units.titled("P2", Quantity::GaugePressure));
+}
+
+void RunsBrowser::applyDisplayUnits() {
+  const UnitSystem next = DisplayUnits::instance().system();
+  for (QLineEdit* edit : {filterStandoffMin_, filterStandoffMax_}) {
+    bool ok = false;
+    const double shown = edit->text().trimmed().toDouble(&ok);
+    const QSignalBlocker quiet(edit);  // the same filter, so no new query
+    if (ok)
+      edit->setText(QLocale::c().toString(
+          fromSi(next, Quantity::Length, toSi(filterUnits_, Quantity::Length, shown)), 'g', 4));
+  }
+  filterUnits_ = next;
+  titleForDisplayUnits();
+  const std::vector<std::int64_t> overlaid = overlaid_;
+  const std::int64_t opened = opened_;
+  if (!overlaid.empty())
+    overlayRuns(overlaid);
+  if (opened != 0 && store_) {
+    try {
+      showDetails(store_->load(opened));
+    } catch (const std::exception& e) {
+      showError(QString("Cannot show run %1 again").arg(opened), e);
+    }
+  }
 }
 
 QString RunsBrowser::message() const {
@@ -536,7 +588,7 @@ QString RunsBrowser::message() const {
 QString RunsBrowser::curveName(const db::RunRecord& run) {
   QString name = QString("run %1").arg(run.id);
   if (const auto standoff = numberAt(run.header.setup, "/target/standoff_m"))
-    name += QString(" · %1 in").arg(*standoff / units::kMetrePerInch, 0, 'f', 1);
+    name += " · " + lengthText(*standoff);
   return name;
 }
 
@@ -596,16 +648,16 @@ void RunsBrowser::applyFilter() {
     const QString text = edit->text().trimmed();
     return text.isEmpty() ? std::nullopt : std::optional<std::string>(text.toStdString());
   };
-  const auto inchesOf = [](const QLineEdit* edit) -> std::optional<double> {
+  const auto lengthOf = [this](const QLineEdit* edit) -> std::optional<double> {
     bool ok = false;
-    const double inches = edit->text().trimmed().toDouble(&ok);
-    return ok ? std::optional<double>(inches * units::kMetrePerInch) : std::nullopt;
+    const double shown = edit->text().trimmed().toDouble(&ok);
+    return ok ? std::optional<double>(toSi(filterUnits_, Quantity::Length, shown)) : std::nullopt;
   };
   filter.text = textOf(filterText_);
   filter.operatorName = textOf(filterOperator_);
   filter.bag = textOf(filterBag_);
-  filter.standoffMinM = inchesOf(filterStandoffMin_);
-  filter.standoffMaxM = inchesOf(filterStandoffMax_);
+  filter.standoffMinM = lengthOf(filterStandoffMin_);
+  filter.standoffMaxM = lengthOf(filterStandoffMax_);
   const QString status = filterStatus_->currentData().toString();
   if (!status.isEmpty())
     filter.status = db::runStatusFrom(status.toStdString());
@@ -832,9 +884,9 @@ void RunsBrowser::drawRun(const db::RunRecord& run, int index, QStringList* prob
   std::optional<analysis::ShotAnalysis> shot;
   try {
     shot = analysis::analyzeShot(rig::shotDataOf(run));
-    setCurve(velocityPlot_, name, shot->timeS, shot->velocityMS, units::kMetrePerFoot,
+    setCurve(velocityPlot_, name, shot->timeS, shot->velocityMS, Quantity::Velocity,
              measuredPen(index));
-    setCurve(pressurePlot_, name, shot->timeS, shot->p2Pa, units::kPascalPerPsi,
+    setCurve(pressurePlot_, name, shot->timeS, shot->p2Pa, Quantity::GaugePressure,
              measuredPen(index));
   } catch (const std::exception& e) {
     *problems << runName + ": no analysis (" + errorText(e) + ")";
@@ -866,10 +918,10 @@ void RunsBrowser::drawRun(const db::RunRecord& run, int index, QStringList* prob
   if (!model)
     return;
   const QString modelName = modelCurveName(run);
-  setCurve(velocityPlot_, modelName, model->timeS, model->velocityMS, units::kMetrePerFoot,
+  setCurve(velocityPlot_, modelName, model->timeS, model->velocityMS, Quantity::Velocity,
            modelPen(index));
   if (!model->bagPressurePa.empty()) {
-    setCurve(pressurePlot_, modelName, model->timeS, model->bagPressurePa, units::kPascalPerPsi,
+    setCurve(pressurePlot_, modelName, model->timeS, model->bagPressurePa, Quantity::GaugePressure,
              modelPen(index));
   }
 }

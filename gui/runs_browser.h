@@ -8,6 +8,8 @@
 
 #include <QWidget>
 
+#include "gui/display_units.h"
+
 class QComboBox;
 class QLabel;
 class QLineEdit;
@@ -112,6 +114,11 @@ class RunsBrowser : public QWidget {
   void overlayDrawn(int runs);
 
  private:
+  /// The filter's and the plots' unit labels in the display units.
+  void titleForDisplayUnits();
+  /// The display units changed: typed standoffs converted, the overlay and the opened run
+  /// drawn again.
+  void applyDisplayUnits();
   void openDatabase(const std::string& path);
   void buildUi();
   void scheduleFilter();
@@ -145,6 +152,8 @@ class RunsBrowser : public QWidget {
   QLineEdit* filterBag_ = nullptr;
   QLineEdit* filterStandoffMin_ = nullptr;
   QLineEdit* filterStandoffMax_ = nullptr;
+  QLabel* filterStandoffLabel_ = nullptr;
+  UnitSystem filterUnits_ = DisplayUnits::instance().system();  ///< what the standoffs are typed in
   QLabel* runCount_ = nullptr;
   QTableView* table_ = nullptr;
   QPushButton* open_ = nullptr;

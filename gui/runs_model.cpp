@@ -5,8 +5,8 @@
 #include <QBrush>
 #include <QColor>
 
+#include "gui/display_units.h"
 #include "model/error.h"
-#include "model/units.h"
 
 namespace ats::gui {
 namespace {
@@ -32,37 +32,53 @@ QString tagsText(const std::vector<std::string>& tags) {
   return words.join(", ");
 }
 
-/// A column's number in the lab unit shown, with its digits and its SI value and unit.
-struct Quantity {
-  std::optional<double> lab;
+/// A number column's value as shown (display units), its digits, and its tooltip (the value in
+/// both systems).
+struct ColumnNumber {
+  std::optional<double> shown;
   int digits = 0;
-  std::optional<double> si;
-  const char* siUnit = "";
+  QString toolTip;
 };
 
-Quantity quantityOf(const db::RunSummary& r, int column) {
-  const auto scaled = [](const std::optional<double>& v, double perUnit) {
-    return v ? std::optional<double>(*v / perUnit) : std::nullopt;
-  };
+/// `si` in the display units with `labDigits` or `siDigits` decimals (4.00 in, 102 mm).
+ColumnNumber dimensional(const std::optional<double>& si, Quantity quantity, int labDigits,
+                         int siDigits) {
+  const DisplayUnits& units = DisplayUnits::instance();
+  const int digits = units.system() == UnitSystem::Lab ? labDigits : siDigits;
+  if (!si)
+    return {std::nullopt, digits, {}};
+  return {units.fromSi(quantity, *si), digits, units.text(quantity, *si, digits)};
+}
+
+ColumnNumber numberOf(const db::RunSummary& r, int column) {
   switch (column) {
     case RunsModel::Standoff:
-      return {scaled(r.standoffM, units::kMetrePerInch), 2, r.standoffM, "m"};
+      return dimensional(r.standoffM, Quantity::Length, 2, 0);
     case RunsModel::Pressure:
-      return {scaled(r.reservoirPressureGaugePa, units::kPascalPerPsi), 1,
-              r.reservoirPressureGaugePa, "Pa gauge"};
+      return dimensional(r.reservoirPressureGaugePa, Quantity::GaugePressure, 1, 0);
     case RunsModel::Orifice:
-      return {scaled(r.orificeDiameterM, units::kMetrePerInch), 3, r.orificeDiameterM, "m"};
+      return dimensional(r.orificeDiameterM, Quantity::Length, 3, 2);
     case RunsModel::PeakVelocity:
-      return {scaled(r.peakVelocityMS, units::kMetrePerFoot), 1, r.peakVelocityMS, "m/s"};
+      return dimensional(r.peakVelocityMS, Quantity::Velocity, 1, 2);
     case RunsModel::Score:
-      return {r.score, 2, std::nullopt, ""};
+      return {r.score, 2, "ISO 18571 velocity rating of the latest model prediction (0–1)"};
     default:
       return {};
   }
 }
 
 bool isNumeric(int column) {
-  return column == RunsModel::Id || quantityOf(db::RunSummary{}, column).digits > 0;
+  switch (column) {
+    case RunsModel::Id:
+    case RunsModel::Standoff:
+    case RunsModel::Pressure:
+    case RunsModel::Orifice:
+    case RunsModel::PeakVelocity:
+    case RunsModel::Score:
+      return true;
+    default:
+      return false;
+  }
 }
 
 QVariant displayOf(const db::RunSummary& r, int column) {
@@ -82,8 +98,8 @@ QVariant displayOf(const db::RunSummary& r, int column) {
     case RunsModel::Tags:
       return tagsText(r.tags);
     default: {
-      const Quantity q = quantityOf(r, column);
-      return q.lab ? QString::number(*q.lab, 'f', q.digits) : QString();
+      const ColumnNumber n = numberOf(r, column);
+      return n.shown ? QString::number(*n.shown, 'f', n.digits) : QString();
     }
   }
 }
@@ -99,8 +115,8 @@ QVariant valueOf(const db::RunSummary& r, int column) {
     case RunsModel::Orifice:
     case RunsModel::PeakVelocity:
     case RunsModel::Score: {
-      const Quantity q = quantityOf(r, column);
-      return q.lab ? QVariant(*q.lab) : QVariant();
+      const ColumnNumber n = numberOf(r, column);
+      return n.shown ? QVariant(*n.shown) : QVariant();
     }
     default:
       return displayOf(r, column);
@@ -116,12 +132,8 @@ QVariant toolTipOf(const db::RunSummary& r, int column) {
         .arg(text(r.uuid))
         .arg(r.scans)
         .arg(r.sampleRateHz);
-  const Quantity q = quantityOf(r, column);
-  if (q.si)
-    return QString("%1 %2").arg(*q.si, 0, 'g', 6).arg(q.siUnit);
-  if (column == RunsModel::Score)
-    return QString("ISO 18571 velocity rating of the latest model prediction (0–1)");
-  return {};
+  const QString toolTip = numberOf(r, column).toolTip;
+  return toolTip.isEmpty() ? QVariant() : QVariant(toolTip);
 }
 
 /// Runs that did not end well stand out.
@@ -147,7 +159,13 @@ QString errorText(const std::exception& error) {
   return message;
 }
 
-RunsModel::RunsModel(QObject* parent) : QAbstractTableModel(parent) {}
+RunsModel::RunsModel(QObject* parent) : QAbstractTableModel(parent) {
+  connect(&DisplayUnits::instance(), &DisplayUnits::changed, this, [this] {
+    emit headerDataChanged(Qt::Horizontal, 0, ColumnCount - 1);
+    if (rowCount() > 0)
+      emit dataChanged(index(0, 0), index(rowCount() - 1, ColumnCount - 1));
+  });
+}
 
 void RunsModel::setStore(db::RunStore* store) {
   store_ = store;
@@ -301,22 +319,41 @@ QVariant RunsModel::data(const QModelIndex& index, int role) const {
   }
 }
 
+QString RunsModel::columnTitle(int column) {
+  const DisplayUnits& units = DisplayUnits::instance();
+  switch (column) {
+    case Standoff:
+      return units.titled("Standoff", Quantity::Length);
+    case RunsModel::Pressure:
+      return units.titled("P", Quantity::GaugePressure);
+    case RunsModel::Orifice:
+      return units.titled("Orifice", Quantity::Length);
+    case RunsModel::PeakVelocity:
+      return units.titled("v", Quantity::Velocity);
+    default: {
+      static const char* const kTitles[RunsModel::ColumnCount] = {
+          "Run", "Started (UTC)", "Operator", "Bag",   "Target", "", "",
+          "",    "Status",        "",         "Score", "Tags"};
+      return column >= 0 && column < RunsModel::ColumnCount ? QString(kTitles[column]) : QString();
+    }
+  }
+}
+
 QVariant RunsModel::headerData(int section, Qt::Orientation orientation, int role) const {
   if (orientation != Qt::Horizontal)
     return {};
-  static const char* const kTitles[ColumnCount] = {
-      "Run",      "Started (UTC)", "Operator", "Bag",      "Target", "Standoff (in)",
-      "P (psig)", "Orifice (in)",  "Status",   "v (ft/s)", "Score",  "Tags"};
   if (section < 0 || section >= ColumnCount)
     return {};
   if (role == Qt::DisplayRole)
-    return QString(kTitles[section]);
+    return columnTitle(section);
+  const DisplayUnits& units = DisplayUnits::instance();
   if (role == Qt::ToolTipRole) {
     switch (section) {
       case Pressure:
-        return QString("reservoir pressure set, psig");
+        return "reservoir pressure set, " + units.unit(Quantity::GaugePressure);
       case PeakVelocity:
-        return QString("peak target velocity, measured (latest analysis), ft/s");
+        return "peak target velocity, measured (latest analysis), " +
+               units.unit(Quantity::Velocity);
       case Score:
         return QString("ISO 18571 velocity rating of the model (0–1); not sortable");
       default:

@@ -22,8 +22,9 @@ QString errorText(const std::exception& error);
 /// kCachedPages pages are kept (the least recently read go first). Sorting runs in SQL (the
 /// columns with a RunFilter::SortKey); the other columns are not sortable.
 ///
-/// Cells are in the lab's units (standoff in, pressure psig, orifice in, peak velocity ft/s,
-/// score 0–1, start "YYYY-MM-DD HH:MM" UTC); the tooltip gives SI beside; ValueRole gives the
+/// Cells are in the display units (DisplayUnits: standoff in, pressure psig, orifice in, peak
+/// velocity ft/s, or mm, kPag, mm, m/s), the score 0–1, the start "YYYY-MM-DD HH:MM" UTC; the
+/// tooltip gives the value in both systems; ValueRole gives the
 /// shown number unrounded (or the text), RunIdRole the run's id.
 class RunsModel : public QAbstractTableModel {
   Q_OBJECT
@@ -74,6 +75,9 @@ class RunsModel : public QAbstractTableModel {
 
   /// The sort key of `column`, none for the columns that cannot be sorted.
   static std::optional<db::RunFilter::SortKey> sortKeyOf(int column);
+  /// The column's title; numbers carry their display unit ("Standoff (in)", "v (m/s)"), and
+  /// the titles and cells follow a change of the display units.
+  static QString columnTitle(int column);
   int sortColumn() const { return sortColumn_; }
   Qt::SortOrder sortOrder() const { return sortOrder_; }
 

@@ -11,13 +11,13 @@
 #include <QLabel>
 #include <QLineEdit>
 #include <QLocale>
+#include <QSignalBlocker>
 #include <QToolButton>
 #include <QVBoxLayout>
 #include <nlohmann/json.hpp>
 
 #include "gui/result_view.h"
 #include "model/simulation.h"
-#include "model/units.h"
 
 namespace ats::gui {
 namespace {
@@ -27,12 +27,12 @@ QString formNumber(double value) {
   return QLocale::c().toString(value, 'g', 6);
 }
 
-QString kiloPascal(double pa) {
-  return QString("= %1 kPa").arg(pa / 1000, 0, 'f', 1);
-}
-
-QString millimetre(double m) {
-  return QString("= %1 mm").arg(m * 1000, 0, 'f', 1);
+/// The dimensional fields and what they measure; the others are text or kg.
+const std::map<QString, Quantity>& dimensionalFields() {
+  static const std::map<QString, Quantity> fields = {{"standoff", Quantity::Length},
+                                                     {"pressure", Quantity::GaugePressure},
+                                                     {"orifice", Quantity::Length}};
+  return fields;
 }
 
 }  // namespace
@@ -56,7 +56,10 @@ QString formFieldOf(const std::string& key) {
 }
 
 SetupForm::SetupForm(const daq::RigFile& rig, const rig::ShotSetup& initial, QWidget* parent)
-    : QWidget(parent), limits_(rig.limits), initial_(initial) {
+    : QWidget(parent),
+      limits_(rig.limits),
+      initial_(initial),
+      units_(DisplayUnits::instance().system()) {
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(0, 0, 0, 0);
 
@@ -69,8 +72,6 @@ SetupForm::SetupForm(const daq::RigFile& rig, const rig::ShotSetup& initial, QWi
   grid->setHorizontalSpacing(6);
   layout->addWidget(setupBox);
 
-  const QString maxPsig =
-      formNumber(std::round(units::paToPsi(limits_.maxReservoirPressureGaugePa) * 10) / 10);
   addField("operator", "Operator", "", QString::fromStdString(initial.operatorName),
            "Who fires the shot (recorded with the run and with acknowledged warnings).", false);
   addField("bagId", "Bag", "", QString::fromStdString(initial.bagId),
@@ -81,14 +82,16 @@ SetupForm::SetupForm(const daq::RigFile& rig, const rig::ShotSetup& initial, QWi
            "The target plate, e.g. \"small target\".", false);
   addField("targetMass", "Target mass", "kg", formNumber(initial.targetMassKg),
            "The moving mass of the target, kg.", true);
-  addField("standoff", "Standoff", "in", formNumber(initial.standoffM / units::kMetrePerInch),
-           "Distance from the folded bag to the target plate, inches.", true);
-  addField("pressure", "Reservoir pressure", "psig (≤ " + maxPsig + ")",
-           formNumber(units::paToPsi(initial.reservoirPressureGaugePa)),
-           "The fill setpoint, psi gauge. The rig refuses more than " + maxPsig + " psig.", true);
-  addField("orifice", "Orifice diameter", "in",
-           formNumber(initial.orificeDiameterM / units::kMetrePerInch),
-           "Diameter of the orifice between reservoir and bag, inches.", true);
+  const auto shown = [this](Quantity quantity, double si) {
+    return formNumber(fromSi(units_, quantity, si));
+  };
+  addField("standoff", "Standoff", "", shown(Quantity::Length, initial.standoffM),
+           "Distance from the folded bag to the target plate.", true);
+  addField("pressure", "Reservoir pressure", "",
+           shown(Quantity::GaugePressure, initial.reservoirPressureGaugePa), "", true);
+  addField("orifice", "Orifice diameter", "", shown(Quantity::Length, initial.orificeDiameterM),
+           "Diameter of the orifice between reservoir and bag.", true);
+  showUnitLabels();
   addField("diaphragm", "Diaphragm", "", QString::fromStdString(initial.diaphragm),
            "Material and thickness of the burst diaphragm.", false);
   addField("vents", "Vents", "", QString::fromStdString(initial.vents),
@@ -139,7 +142,42 @@ SetupForm::SetupForm(const daq::RigFile& rig, const rig::ShotSetup& initial, QWi
 
   for (auto& [name, field] : fields_)
     connect(field.edit, &QLineEdit::textChanged, this, &SetupForm::validate);
+  connect(&DisplayUnits::instance(), &DisplayUnits::changed, this, &SetupForm::changeUnits);
   validate();
+}
+
+void SetupForm::showUnitLabels() {
+  for (const auto& [name, quantity] : dimensionalFields())
+    fields_.at(name).unit->setText(unitSymbol(units_, quantity));
+  const double maxPa = limits_.maxReservoirPressureGaugePa;
+  const QString max =
+      formNumber(std::round(fromSi(units_, Quantity::GaugePressure, maxPa) * 10) / 10);
+  const QString symbol = unitSymbol(units_, Quantity::GaugePressure);
+  fields_.at("pressure").unit->setText(symbol + " (≤ " + max + ")");
+  fields_.at("pressure")
+      .edit->setToolTip("The fill setpoint, gauge. The rig refuses more than " + max + " " +
+                        symbol + ".");
+}
+
+void SetupForm::changeUnits() {
+  const UnitSystem next = DisplayUnits::instance().system();
+  if (next == units_)
+    return;
+  for (const auto& [name, quantity] : dimensionalFields()) {
+    const double si = siValue(name);
+    QLineEdit* edit = fields_.at(name).edit;
+    if (std::isnan(si))
+      continue;  // what cannot be read stays as typed, with its message
+    const QSignalBlocker quiet(edit);
+    edit->setText(formNumber(fromSi(next, quantity, si)));
+  }
+  units_ = next;
+  showUnitLabels();
+  validate();
+}
+
+double SetupForm::siValue(const QString& name) const {
+  return toSi(units_, dimensionalFields().at(name), number(name));
 }
 
 SetupForm::Field& SetupForm::addField(const QString& name, const QString& label,
@@ -160,11 +198,12 @@ SetupForm::Field& SetupForm::addField(const QString& name, const QString& label,
     // A number: its lab unit, then its SI value, which follows the typing.
     field.edit->setMinimumWidth(60);
     grid->addWidget(field.edit, row, 1);
-    grid->addWidget(new QLabel(unit, formArea_), row, 2);
+    field.unit = new QLabel(unit, formArea_);
+    grid->addWidget(field.unit, row, 2);
     field.si = new QLabel(formArea_);
     field.si->setObjectName(name + "Si");
     field.si->setStyleSheet("color: #555;");
-    field.si->setToolTip("The value in SI units, as stored with the run");
+    field.si->setToolTip("The value in the other system of units");
     grid->addWidget(field.si, row, 3);
   } else {
     grid->addWidget(field.edit, row, 1, 1, name == "bagCase" ? 2 : 3);
@@ -201,9 +240,9 @@ rig::ShotSetup SetupForm::setup() const {
     s.bagCasePath = (std::filesystem::path(initial_.baseDirectory) / s.bagCasePath).string();
   s.targetName = text("targetName");
   s.targetMassKg = number("targetMass");
-  s.standoffM = number("standoff") * units::kMetrePerInch;
-  s.reservoirPressureGaugePa = units::psiToPa(number("pressure"));
-  s.orificeDiameterM = number("orifice") * units::kMetrePerInch;
+  s.standoffM = siValue("standoff");
+  s.reservoirPressureGaugePa = siValue("pressure");
+  s.orificeDiameterM = siValue("orifice");
   s.diaphragm = text("diaphragm");
   s.vents = text("vents");
   s.notes = fields_.at("notes").edit->text().toStdString();
@@ -217,17 +256,15 @@ void SetupForm::setEditable(bool editable) {
 }
 
 void SetupForm::updateSiLabels() {
-  const auto show = [this](const char* name, double value, const QString& text) {
+  const auto show = [this](const QString& name, double value, const QString& text) {
     fields_.at(name).si->setText(std::isnan(value) ? QString("= —") : text);
   };
   const double mass = number("targetMass");
   show("targetMass", mass, QString("= %1 kg").arg(formNumber(mass)));
-  const double standoff = number("standoff") * units::kMetrePerInch;
-  show("standoff", standoff, millimetre(standoff));
-  const double pressure = units::psiToPa(number("pressure"));
-  show("pressure", pressure, kiloPascal(pressure));
-  const double orifice = number("orifice") * units::kMetrePerInch;
-  show("orifice", orifice, millimetre(orifice));
+  for (const auto& [name, quantity] : dimensionalFields()) {
+    const double si = siValue(name);
+    show(name, si, "= " + otherSystemText(units_, quantity, si));
+  }
 }
 
 void SetupForm::validate() {
@@ -277,8 +314,8 @@ void SetupForm::predict(const rig::ShotSetup& s) {
     predictedVelocity_->setText(velocityText(summary.peakTargetVelocityMS) + " at " +
                                 millisecondsText(summary.timeOfPeakTargetVelocityS));
     predictedP2_->setText(
-        QString::fromStdString(rig::pressureText(summary.peakBagPressureGaugePa, 2)) + " at " +
-        millisecondsText(summary.timeOfPeakBagPressureS));
+        DisplayUnits::instance().text(Quantity::GaugePressure, summary.peakBagPressureGaugePa, 2) +
+        " at " + millisecondsText(summary.timeOfPeakBagPressureS));
   } catch (const std::exception& e) {
     predictedVelocity_->setText(QString("the model cannot run this setup: ") + e.what());
     predictedP2_->setText("—");

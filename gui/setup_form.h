@@ -9,6 +9,7 @@
 #include <QWidget>
 
 #include "daq/rig_file.h"
+#include "gui/display_units.h"
 #include "rig/shot_setup.h"
 
 class QLabel;
@@ -17,10 +18,11 @@ class QToolButton;
 
 namespace ats::gui {
 
-/// The shot screen's setup form (issue 7 §1): each value in the lab's units (psig, in; the
-/// target mass in kg) with its SI value beside it, validated as typed by rig::validateSetup,
-/// each problem shown in red on its own field (`<field>Error`) and never clamped; and the
-/// model's prediction of the peak target velocity and the peak bag pressure for the setup
+/// The shot screen's setup form (issue 7 §1): each value in the display units (psig and in, or
+/// kPag and mm; the target mass in kg) with its value in the other system beside it, validated as
+/// typed by rig::validateSetup, each problem shown in red on its own field (`<field>Error`) and
+/// never clamped; and the model's prediction of the peak target velocity and the peak bag pressure
+/// for the setup
 /// (`predictedVelocity`, `predictedP2`), rerun whenever a value the model uses changes.
 ///
 /// Object names: fields `operator`, `bagId`, `bagCase` (+ `bagCaseBrowse`), `targetName`,
@@ -50,7 +52,8 @@ class SetupForm : public QWidget {
  private:
   struct Field {
     QLineEdit* edit = nullptr;
-    QLabel* si = nullptr;     ///< the SI value (numbers only)
+    QLabel* unit = nullptr;   ///< the unit typed in (numbers only)
+    QLabel* si = nullptr;     ///< the value in the other system (numbers only)
     QLabel* error = nullptr;  ///< the field's problems, red; hidden when none
     int row = 0;              ///< in the form's grid
   };
@@ -59,6 +62,13 @@ class SetupForm : public QWidget {
                   const QString& text, const QString& tip, bool numeric);
   void validate();
   void updateSiLabels();
+  /// The display units changed: the typed values are rewritten in the new units (the same SI
+  /// values) and the unit labels follow.
+  void changeUnits();
+  void showUnitLabels();
+  /// The SI value of a dimensional field (standoff, pressure, orifice) as typed in the form's
+  /// units; NaN when it is not a number.
+  double siValue(const QString& name) const;
   void predict(const rig::ShotSetup& setup);
   /// The number in `name`'s field (QLocale C), NaN when it is not one.
   double number(const QString& name) const;
@@ -66,6 +76,7 @@ class SetupForm : public QWidget {
   daq::RigLimits limits_;
   rig::ShotSetup initial_;
   std::map<QString, Field> fields_;
+  UnitSystem units_ = UnitSystem::Lab;  ///< the units the fields are typed in
   QWidget* formArea_ = nullptr;
   QToolButton* browse_ = nullptr;
   QLabel* setupError_ = nullptr;

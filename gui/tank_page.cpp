@@ -13,11 +13,11 @@
 #include <QPushButton>
 #include <QVBoxLayout>
 
+#include "gui/display_units.h"
 #include "gui/plot.h"
 #include "model/error.h"
 #include "model/gas.h"
 #include "model/tank_test.h"
-#include "model/units.h"
 
 namespace ats::gui {
 namespace {
@@ -94,7 +94,8 @@ TankPage::TankPage(QWidget* parent) : QWidget(parent) {
   results->addRow("Inflator gas temperature T_i", temperature_);
   results->addRow("Energy-equivalent reservoir (Eq 7)", equivalentPressure_);
 
-  risePlot_ = new Plot("Tank pressure rise", "time (ms)", "rise (psi)", this);
+  risePlot_ = new Plot("Tank pressure rise", "time (ms)",
+                       DisplayUnits::instance().titled("rise", Quantity::Pressure), this);
   risePlot_->setObjectName("risePlot");
   energyPlot_ = new Plot("Inflator energy", "time (ms)", "energy (kJ)", this);
   energyPlot_->setObjectName("energyPlot");
@@ -116,6 +117,11 @@ TankPage::TankPage(QWidget* parent) : QWidget(parent) {
   layout->addLayout(plots, 1);
 
   connect(browse_, &QPushButton::clicked, this, &TankPage::browse);
+  // A result shown is shown again in the new units (the analysis takes milliseconds).
+  connect(&DisplayUnits::instance(), &DisplayUnits::changed, this, [this] {
+    if (!peakRise_->text().isEmpty())
+      analyseFile(csvPath_->text());
+  });
   connect(analyse_, &QPushButton::clicked, this, [this] { analyseFile(csvPath_->text()); });
   connect(csvPath_, &QLineEdit::returnPressed, this, [this] { analyseFile(csvPath_->text()); });
 }
@@ -144,7 +150,6 @@ void TankPage::showError(const QString& text) {
 }
 
 void TankPage::analyseFile(const QString& path) {
-  namespace u = ats::units;
   csvPath_->setText(path);
   clearResult();
   message_->clear();
@@ -187,9 +192,8 @@ void TankPage::analyseFile(const QString& path) {
     return;
   }
 
-  peakRise_->setText(QString("%1 psi (%2 kPa)")
-                         .arg(u::paToPsi(r.peakRiseGaugePa), 0, 'f', 2)
-                         .arg(r.peakRiseGaugePa / 1e3, 0, 'f', 1));
+  const DisplayUnits& units = DisplayUnits::instance();
+  peakRise_->setText(units.text(Quantity::Pressure, r.peakRiseGaugePa, 2));
   energy_->setText(QString("%1 kJ").arg(r.inflatorEnergyJ / 1e3, 0, 'f', 2));
   mass_->setText(QString("%1 g (%2)")
                      .arg(r.inflatorMassKg / kKilogramPerGram, 0, 'f', 2)
@@ -198,19 +202,19 @@ void TankPage::analyseFile(const QString& path) {
                             .arg(r.inflatorTemperatureK, 0, 'f', 0)
                             .arg(r.temperatureFromMassLoss ? "Eq 5" : "given")
                             .arg(r.peakTankTemperatureK, 0, 'f', 0));
-  equivalentPressure_->setText(QString("%1 psig (%2 kPa)")
-                                   .arg(u::paToPsi(r.equivalentReservoirPressureGaugePa), 0, 'f', 1)
-                                   .arg(r.equivalentReservoirPressureGaugePa / 1e3, 0, 'f', 1));
+  equivalentPressure_->setText(
+      units.text(Quantity::GaugePressure, r.equivalentReservoirPressureGaugePa, 1));
 
-  std::vector<double> tMs, risePsi, energyKJ, massFlowGS, temperatureK;
+  std::vector<double> tMs, rise, energyKJ, massFlowGS, temperatureK;
   for (const auto& p : r.curve) {
     tMs.push_back(p.tS * 1e3);
-    risePsi.push_back(u::paToPsi(p.riseGaugePa));
+    rise.push_back(units.fromSi(Quantity::Pressure, p.riseGaugePa));
     energyKJ.push_back(p.energyJ / 1e3);
     massFlowGS.push_back(p.massFlowKgS / kKilogramPerGram);
     temperatureK.push_back(p.tankTemperatureK);
   }
-  risePlot_->setCurve("tank rise", tMs, risePsi, measuredPen(0));
+  risePlot_->setAxisTitle(QwtPlot::yLeft, units.titled("rise", Quantity::Pressure));
+  risePlot_->setCurve("tank rise", tMs, rise, measuredPen(0));
   energyPlot_->setCurve("E_i", tMs, energyKJ, measuredPen(1));
   massFlowPlot_->setCurve("mass flow", tMs, massFlowGS, measuredPen(2));
   temperaturePlot_->setCurve("tank temperature", tMs, temperatureK, measuredPen(3));

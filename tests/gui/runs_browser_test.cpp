@@ -24,6 +24,7 @@
 #include "db/exchange.h"
 #include "db/run_store.h"
 #include "db/sqlite.h"
+#include "gui/display_units.h"
 #include "gui/plot.h"
 #include "gui/runs_model.h"
 #include "model/case_file.h"
@@ -341,6 +342,44 @@ TEST_F(RunsBrowserTest, OverlaysThreeRunsWithTheirModelsAndALegend) {
   click(*browser, "exportPlot");
   EXPECT_TRUE(fs::exists(png)) << browser->message().toStdString();
   EXPECT_TRUE(fs::exists(dir_.path("series-p2.png")));
+}
+
+TEST_F(RunsBrowserTest, InSiUnitsTheTableTheFilterAndTheOverlayFollow) {
+  struct BackToLab {
+    ~BackToLab() { DisplayUnits::instance().setSystem(UnitSystem::Lab); }
+  } backToLab;
+  db::RunRecord near = shotAt(1, 4.0, 1);
+  near.id = store(near, true);
+  const std::int64_t far = store(shotAt(2, 8.0, 2));
+  const auto browser = this->browser();
+  const RunsModel& model = *browser->model();
+  auto* standoffMin = child<QLineEdit>(*browser, "filterStandoffMin");
+  QTest::keyClicks(standoffMin, "5");  // inches: only the 8 in run
+  ASSERT_TRUE(test::waitUntil([&] { return model.rowCount() == 1; }));
+  browser->overlayRuns({near.id});
+  ASSERT_TRUE(browser->findChild<Plot*>("overlayVelocityPlot")
+                  ->curveNames()
+                  .contains(QString("run %1 · 4.0 in").arg(near.id)));
+
+  DisplayUnits::instance().setSystem(UnitSystem::SI);
+  EXPECT_EQ(model.headerData(RunsModel::Standoff, Qt::Horizontal).toString(), "Standoff (mm)");
+  EXPECT_EQ(model.headerData(RunsModel::PeakVelocity, Qt::Horizontal).toString(), "v (m/s)");
+  EXPECT_EQ(model.data(model.index(rowOf(model, far), RunsModel::Standoff)).toString(), "203");
+  // The typed filter is the same length in the new unit (5 in = 127 mm), read as millimetres:
+  // still only the 8 in run (read as 5 mm both would pass, as 127 in neither).
+  EXPECT_EQ(standoffMin->text(), "127");
+  browser->applyFilter();
+  EXPECT_EQ(rowIds(model), (std::vector<std::int64_t>{far}));
+
+  auto* velocity = child<Plot>(*browser, "overlayVelocityPlot");
+  auto* pressure = child<Plot>(*browser, "overlayPressurePlot");
+  const QString siName = QString("run %1 · 102 mm").arg(near.id);
+  ASSERT_TRUE(velocity->curveNames().contains(siName))
+      << velocity->curveNames().join("|").toStdString();
+  const analysis::ShotAnalysis shot = analysis::analyzeShot(rig::shotDataOf(near));
+  EXPECT_TRUE(curveIs(velocity->curvePoints(siName), shot.timeS, shot.velocityMS, 1.0));
+  EXPECT_TRUE(curveIs(pressure->curvePoints(siName), shot.timeS, shot.p2Pa, 1000.0));
+  EXPECT_EQ(velocity->axisTitle(QwtPlot::yLeft).text(), "velocity (m/s)");
 }
 
 TEST_F(RunsBrowserTest, OpeningARunShowsItsDetailsAndDrawsIt) {

@@ -321,7 +321,7 @@ TEST_F(ShotScreenTest, BadSetupValuesShowTheirMessageOnTheField) {
   ShotRig rig;
   EXPECT_TRUE(rig.label("pressureError")->text().isEmpty());
   EXPECT_TRUE(rig.button("check")->isEnabled());
-  EXPECT_EQ(rig.label("pressureSi")->text(), "= 310.3 kPa");
+  EXPECT_EQ(rig.label("pressureSi")->text(), "= 310.3 kPag");
 
   // Above the rig's limit (100 psig): refused on the field, never clamped.
   rig.type("pressure", "150");
@@ -331,7 +331,7 @@ TEST_F(ShotScreenTest, BadSetupValuesShowTheirMessageOnTheField) {
   EXPECT_NE(refusal.indexOf("100.0 psig"), -1) << refusal.toStdString();
   EXPECT_TRUE(rig.label("pressureError")->isVisible());
   EXPECT_FALSE(rig.button("check")->isEnabled());
-  EXPECT_EQ(rig.label("pressureSi")->text(), "= 1034.2 kPa");
+  EXPECT_EQ(rig.label("pressureSi")->text(), "= 1034 kPag");
   EXPECT_EQ(rig.label("predictedVelocity")->text().indexOf("ft/s"), -1)
       << "no prediction for a setup that cannot be fired";
   EXPECT_NEAR(rig.screen().setupFromForm().reservoirPressureGaugePa, units::psiToPa(150), 1e-6);
@@ -365,7 +365,7 @@ TEST_F(ShotScreenTest, BadSetupValuesShowTheirMessageOnTheField) {
   EXPECT_FALSE(rig.button("check")->isEnabled());
   rig.type("operator", "ci");
   rig.type("standoff", "2");
-  EXPECT_EQ(rig.label("standoffSi")->text(), "= 50.8 mm");
+  EXPECT_EQ(rig.label("standoffSi")->text(), "= 50.80 mm");
   EXPECT_NEAR(rig.screen().setupFromForm().standoffM, 0.0508, 1e-9);
   rig.type("orifice", "0");
   EXPECT_NE(rig.label("orificeError")->text().indexOf("at least"), -1)

@@ -75,9 +75,10 @@ TEST_F(TankPageTest, BagACurveGivesTheLibrarysEquivalentPressure) {
   EXPECT_NEAR(psig, 49.7, 0.1);  // config/README.md
 
   const QString shown = label("equivalentPressure")->text();
-  EXPECT_EQ(shown, QString("%1 psig (%2 kPa)")
+  // In psig, and in kPa (gauge) beside with three significant digits (it is 100–1000 kPa).
+  EXPECT_EQ(shown, QString("%1 psig (%2 kPag)")
                        .arg(psig, 0, 'f', 1)
-                       .arg(r.equivalentReservoirPressureGaugePa / 1e3, 0, 'f', 1));
+                       .arg(r.equivalentReservoirPressureGaugePa / 1e3, 0, 'f', 0));
   EXPECT_NEAR(shown.section(' ', 0, 0).toDouble(), 49.7, 0.1);
   EXPECT_TRUE(label("energy")->text().endsWith("kJ"));
   EXPECT_TRUE(label("mass")->text().contains(" g"));
