@@ -57,7 +57,7 @@ QPen modelPen(int index) {
 }
 
 Plot::Plot(const QString& title, const QString& xLabel, const QString& yLabel, QWidget* parent)
-    : QwtPlot(parent), xUnit_(unitOf(xLabel)), yUnit_(unitOf(yLabel)) {
+    : QwtPlot(parent) {
   // Compact text, so three plots fit side by side on a laptop screen.
   QwtText titleText(title);
   QFont titleFont = font();
@@ -150,12 +150,18 @@ std::vector<QPointF> Plot::curvePoints(const QString& name) const {
   return points;
 }
 
+void Plot::setAxisLabel(int axis, const QString& label) {
+  QwtText title = axisTitle(axis);
+  title.setText(label);
+  setAxisTitle(axis, title);
+}
+
 QString Plot::readout(const QPointF& point) const {
   return QString("%1 %2, %3 %4")
       .arg(point.x(), 0, 'g', 4)
-      .arg(xUnit_)
+      .arg(unitOf(axisTitle(QwtPlot::xBottom).text()))
       .arg(point.y(), 0, 'g', 4)
-      .arg(yUnit_);
+      .arg(unitOf(axisTitle(QwtPlot::yLeft).text()));
 }
 
 bool Plot::exportTo(const QString& path, QString* error) {

@@ -31,7 +31,11 @@ class Plot : public QwtPlot {
   /// The points of the curve `name` (empty if none), for tests and exports.
   std::vector<QPointF> curvePoints(const QString& name) const;
 
-  /// The cursor readout at a point in plot coordinates, e.g. "12.3 ms, 21.0 ft/s".
+  /// Retitles an axis ("velocity (m/s)") in the plot's compact font; the readout takes the unit
+  /// in brackets from it.
+  void setAxisLabel(int axis, const QString& label);
+  /// The cursor readout at a point in plot coordinates, e.g. "12.3 ms, 21.0 ft/s", in the units
+  /// of the axis titles.
   QString readout(const QPointF& point) const;
 
   /// Writes the plot to `path` as PNG, SVG or PDF, chosen by its suffix. Returns false with the
@@ -41,7 +45,6 @@ class Plot : public QwtPlot {
  private:
   QwtPlotCurve* find(const QString& name) const;
 
-  QString xUnit_, yUnit_;
   QList<QwtPlotCurve*> curves_;
   QwtPlotZoomer* zoomer_ = nullptr;
   QwtPlotPanner* panner_ = nullptr;

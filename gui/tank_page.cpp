@@ -213,7 +213,7 @@ void TankPage::analyseFile(const QString& path) {
     massFlowGS.push_back(p.massFlowKgS / kKilogramPerGram);
     temperatureK.push_back(p.tankTemperatureK);
   }
-  risePlot_->setAxisTitle(QwtPlot::yLeft, units.titled("rise", Quantity::Pressure));
+  risePlot_->setAxisLabel(QwtPlot::yLeft, units.titled("rise", Quantity::Pressure));
   risePlot_->setCurve("tank rise", tMs, rise, measuredPen(0));
   energyPlot_->setCurve("E_i", tMs, energyKJ, measuredPen(1));
   massFlowPlot_->setCurve("mass flow", tMs, massFlowGS, measuredPen(2));

@@ -48,6 +48,15 @@ TEST_F(PlotTest, TheReadoutCarriesTheAxesUnits) {
   EXPECT_EQ(plot.readout(QPointF(12.5, 41.25)), "12.5 ms, 41.25 psig");
 }
 
+TEST_F(PlotTest, ARetitledAxisKeepsItsFontAndTheReadoutFollowsItsUnit) {
+  Plot plot("P2", "time (ms)", "pressure (psig)");
+  const QFont compact = plot.axisTitle(QwtPlot::yLeft).font();
+  plot.setAxisLabel(QwtPlot::yLeft, "pressure (kPag)");
+  EXPECT_EQ(plot.axisTitle(QwtPlot::yLeft).text(), "pressure (kPag)");
+  EXPECT_EQ(plot.axisTitle(QwtPlot::yLeft).font(), compact);
+  EXPECT_EQ(plot.readout(QPointF(12.5, 284.4)), "12.5 ms, 284.4 kPag");
+}
+
 TEST_F(PlotTest, ExportsPngSvgAndPdf) {
   Plot plot("velocity", "time (ms)", "velocity (ft/s)");
   plot.resize(640, 400);
