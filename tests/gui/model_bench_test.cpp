@@ -1,10 +1,16 @@
 #include "gui/model_bench.h"
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <iostream>
 
 #include <gtest/gtest.h>
 #include <qwt_plot_barchart.h>
+#include <QCheckBox>
 #include <QComboBox>
+#include <QElapsedTimer>
 #include <QLabel>
 #include <QLineEdit>
 #include <QPlainTextEdit>
@@ -13,17 +19,39 @@
 #include <QSpinBox>
 #include <QTableWidget>
 
+#include "analysis/prediction.h"
+#include "db/database.h"
+#include "db/run_store.h"
+#include "gui/display_units.h"
 #include "gui/plot.h"
 #include "model/case_file.h"
 #include "model/simulation.h"
 #include "model/units.h"
+#include "rig/shot_products.h"
 #include "tests/gui/gui_fixture.h"
 #include "tests/support/cases.h"
+#include "tests/support/simulated_run.h"
 
 namespace ats::gui {
 namespace {
 
-const QString kSweepCurve = "peak target velocity (ft/s)";
+using nlohmann::json;
+
+/// The sweep's curves, named with the display unit.
+QString velocityCurve() {
+  return "peak target velocity (" + DisplayUnits::instance().unit(Quantity::Velocity) + ")";
+}
+QString pressureCurve() {
+  return "peak bag pressure P2 (" + DisplayUnits::instance().unit(Quantity::GaugePressure) + ")";
+}
+
+/// Switches the display units for a test and back to the lab's at its end, failed or not.
+struct UnitsFor {
+  explicit UnitsFor(UnitSystem system) { DisplayUnits::instance().setSystem(system); }
+  ~UnitsFor() { DisplayUnits::instance().setSystem(UnitSystem::Lab); }
+  UnitsFor(const UnitsFor&) = delete;
+  UnitsFor& operator=(const UnitsFor&) = delete;
+};
 
 template <typename T>
 T* child(ModelBench& bench, const char* name) {
@@ -70,12 +98,29 @@ TEST(ModelBench, RunShowsThePaperPeakVelocityAndAClosedEnergyBudget) {
   const double shownFtS = summaryValue(bench, "peak target velocity (ft/s)").toDouble(&ok);
   ASSERT_TRUE(ok);
   EXPECT_NEAR(shownFtS, expectedFtS, 0.005 + 1e-9);
-  const double shownMS = summaryValue(bench, "peak target velocity (m/s)").toDouble(&ok);
-  ASSERT_TRUE(ok);
-  EXPECT_NEAR(shownMS, expected.peakTargetVelocityMS, 0.0005 + 1e-9);
   const double shownPsig = summaryValue(bench, "peak bag pressure (psig)").toDouble(&ok);
   ASSERT_TRUE(ok);
   EXPECT_NEAR(shownPsig, units::paToPsi(expected.peakBagPressureGaugePa), 0.005 + 1e-9);
+  {
+    // The same run in SI: the summary is redrawn on DisplayUnits::changed.
+    const UnitsFor si(UnitSystem::SI);
+    const double shownMS =
+        summaryValue(bench, "peak target velocity (" +
+                                DisplayUnits::instance().unit(Quantity::Velocity) + ")")
+            .toDouble(&ok);
+    ASSERT_TRUE(ok);
+    EXPECT_NEAR(shownMS, expected.peakTargetVelocityMS, 0.0005 + 1e-9);
+    const double shownKPa =
+        summaryValue(bench, "peak bag pressure (" +
+                                DisplayUnits::instance().unit(Quantity::GaugePressure) + ")")
+            .toDouble(&ok);
+    ASSERT_TRUE(ok);
+    EXPECT_NEAR(shownKPa, expected.peakBagPressureGaugePa / 1e3, 0.005 + 1e-9);
+    EXPECT_TRUE(child<Plot>(bench, "curvesPlot")
+                    ->curvePoints("target velocity (" +
+                                  DisplayUnits::instance().unit(Quantity::Velocity) + ")")
+                    .size() > 0);
+  }
 
   auto* curves = child<Plot>(bench, "curvesPlot");
   EXPECT_GE(curves->curveNames().size(), 2);
@@ -101,10 +146,10 @@ TEST(ModelBench, ATypoKeyIsNamedInTheMessageAndDisablesTheSweep) {
   test::guiApplication();
   ModelBench bench(test::configPath("bag_a_ats.case.json"));
   auto* text = child<QPlainTextEdit>(bench, "caseText");
-  QString json = text->toPlainText();
-  ASSERT_TRUE(json.contains("\"pressure_gauge_Pa\""));
-  json.replace("\"pressure_gauge_Pa\"", "\"pressur_gauge_Pa\"");
-  text->setPlainText(json);
+  QString caseJson = text->toPlainText();
+  ASSERT_TRUE(caseJson.contains("\"pressure_gauge_Pa\""));
+  caseJson.replace("\"pressure_gauge_Pa\"", "\"pressur_gauge_Pa\"");
+  text->setPlainText(caseJson);
   child<QPushButton>(bench, "run")->click();
   auto* message = child<QLabel>(bench, "message");
   EXPECT_TRUE(message->text().contains("reservoir.pressur_gauge_Pa"))
@@ -121,7 +166,7 @@ TEST(ModelBench, SweepOfTheStandoffPlotsEachPoint) {
   startSweep(bench, "target.standoff_m", "0", "0.1", 5);
   ASSERT_TRUE(test::waitUntil([&] { return idle(bench); }));
 
-  const std::vector<QPointF> points = child<Plot>(bench, "sweepPlot")->curvePoints(kSweepCurve);
+  const std::vector<QPointF> points = child<Plot>(bench, "sweepPlot")->curvePoints(velocityCurve());
   ASSERT_EQ(points.size(), 5u);
   EXPECT_EQ(child<QProgressBar>(bench, "progress")->value(), 100);
   const double unswept =
@@ -150,7 +195,7 @@ TEST(ModelBench, AnOutOfRangeValueStopsTheSweepWithTheMessage) {
   ASSERT_TRUE(test::waitUntil([&] { return idle(bench); }));
   const QString message = child<QLabel>(bench, "message")->text();
   EXPECT_TRUE(message.contains("target.standoff_m")) << message.toStdString();
-  EXPECT_TRUE(child<Plot>(bench, "sweepPlot")->curvePoints(kSweepCurve).empty());
+  EXPECT_TRUE(child<Plot>(bench, "sweepPlot")->curvePoints(velocityCurve()).empty());
 
   startSweep(bench, "target.no_such_key_m", "0", "1", 3);
   ASSERT_TRUE(test::waitUntil([&] { return idle(bench); }));
@@ -164,13 +209,315 @@ TEST(ModelBench, CancelStopsBetweenPointsKeepingThoseDone) {
   EXPECT_TRUE(child<QPushButton>(bench, "cancel")->isEnabled());
   EXPECT_FALSE(child<QPushButton>(bench, "sweep")->isEnabled());
   auto* plot = child<Plot>(bench, "sweepPlot");
-  ASSERT_TRUE(test::waitUntil([&] { return !plot->curvePoints(kSweepCurve).empty(); }));
+  ASSERT_TRUE(test::waitUntil([&] { return !plot->curvePoints(velocityCurve()).empty(); }));
   child<QPushButton>(bench, "cancel")->click();
   ASSERT_TRUE(test::waitUntil([&] { return idle(bench); }));
-  const size_t done = plot->curvePoints(kSweepCurve).size();
+  const size_t done = plot->curvePoints(velocityCurve()).size();
   EXPECT_GE(done, 1u);
   EXPECT_LT(done, 100u);
   EXPECT_LT(child<QProgressBar>(bench, "progress")->value(), 100);
+}
+
+TEST(ModelBench, TheSweepPlotsThePeakBagPressureAndRedrawsInSi) {
+  test::guiApplication();
+  const std::string path = test::configPath("bag_a_ats.case.json");
+  ModelBench bench(path);
+  startSweep(bench, "target.standoff_m", "0", "0.1", 3);
+  ASSERT_TRUE(test::waitUntil([&] { return idle(bench); }));
+
+  auto* velocityPlot = child<Plot>(bench, "sweepPlot");
+  auto* pressurePlot = child<Plot>(bench, "sweepPressurePlot");
+  const std::vector<QPointF> labVelocity = velocityPlot->curvePoints(velocityCurve());
+  const std::vector<QPointF> labPressure = pressurePlot->curvePoints(pressureCurve());
+  ASSERT_EQ(labVelocity.size(), 3u);
+  ASSERT_EQ(labPressure.size(), 3u);
+  for (size_t i = 0; i < labPressure.size(); ++i) {
+    const double standoff = 0.1 * static_cast<double>(i) / 2;
+    EXPECT_NEAR(labPressure[i].x(), standoff, 1e-12);
+    // A separate `model` run at that override: the same peak P2, in psig.
+    const model::Summary alone = model::simulateSummary(
+        model::loadCase(path, {"target.standoff_m=" + json(standoff).dump()}));
+    const double expected = units::paToPsi(alone.peakBagPressureGaugePa);
+    EXPECT_NEAR(labPressure[i].y(), expected, 1e-9 * expected) << "point " << i;
+  }
+
+  const UnitsFor si(UnitSystem::SI);
+  const std::vector<QPointF> siVelocity = velocityPlot->curvePoints(velocityCurve());
+  const std::vector<QPointF> siPressure = pressurePlot->curvePoints(pressureCurve());
+  ASSERT_EQ(siVelocity.size(), 3u);
+  ASSERT_EQ(siPressure.size(), 3u);
+  EXPECT_TRUE(velocityPlot->curvePoints("peak target velocity (ft/s)").empty());
+  const double perFtS = units::kMetrePerFoot;       // m/s per ft/s
+  const double perPsi = units::psiToPa(1.0) / 1e3;  // kPa per psi
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_DOUBLE_EQ(siVelocity[i].x(), labVelocity[i].x());  // the swept key stays in SI
+    EXPECT_DOUBLE_EQ(siPressure[i].x(), labPressure[i].x());
+    EXPECT_NEAR(siVelocity[i].y(), labVelocity[i].y() * perFtS, 1e-9 * siVelocity[i].y());
+    EXPECT_NEAR(siPressure[i].y(), labPressure[i].y() * perPsi, 1e-9 * siPressure[i].y());
+  }
+}
+
+// --- The fit to stored runs.
+
+/// A database of three simulated shots (seeds 1–3), made once per test program (each is a
+/// whole acquisition), and one whose P2 channel is flat (no T0 in the data; the analysis assumes
+/// one from the fire scan). Removed at exit.
+class FitRuns {
+ public:
+  static const FitRuns& instance() {
+    static const FitRuns runs;
+    return runs;
+  }
+  std::string path() const { return (dir_ / "runs.sqlite").string(); }
+  std::vector<std::int64_t> ids;
+  std::int64_t flat = 0;
+
+  ~FitRuns() { std::filesystem::remove_all(dir_); }
+
+ private:
+  FitRuns()
+      : dir_(std::filesystem::temp_directory_path() /
+             ("ats_model_bench_fit_" + std::to_string(::getpid()))) {
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    db::Database database = db::Database::open(path());
+    db::RunStore store(database);
+    for (std::uint64_t seed = 1; seed <= 3; ++seed)
+      ids.push_back(store.insertRun(test::simulatedRun(seed)));
+    db::RunRecord run = store.load(ids.front());
+    run.header.uuid.clear();  // a new run
+    for (db::ChannelRecord& channel : run.channels)
+      if (channel.role == "bag_pressure")
+        std::fill(channel.raw.begin(), channel.raw.end(), channel.raw.front());
+    flat = store.insertRun(run);
+  }
+  std::filesystem::path dir_;
+};
+
+/// What `ats fit RUNS --params names` computes (cli/analyze_command.cpp runFit).
+analysis::FitResult fitDirectly(const std::vector<std::int64_t>& ids, const std::string& names) {
+  const model::Case base = model::loadCase(test::configPath("bag_a_ats.case.json"));
+  db::Database database = db::Database::open(FitRuns::instance().path(), db::OpenMode::ReadOnly);
+  db::RunStore store(database);
+  std::vector<model::Case> deployments;
+  std::vector<analysis::ShotAnalysis> shots;
+  for (const std::int64_t id : ids) {
+    const db::RunRecord run = store.load(id);
+    shots.push_back(analysis::analyzeShot(rig::shotDataOf(run)));
+    deployments.push_back(analysis::caseForShot(base, run.header.setup,
+                                                shots.back().metrics.reservoirPressureAtT0Pa));
+  }
+  analysis::FitOptions options;
+  options.parameters = analysis::fitParametersFrom(names, base);
+  return analysis::fitShots(deployments, shots, options);
+}
+
+bool fitIdle(ModelBench& bench) {
+  return child<QPushButton>(bench, "fit")->isEnabled() &&
+         !child<QPushButton>(bench, "fitCancel")->isEnabled();
+}
+
+/// The row of the fit table whose first cell starts with `label` (-1 if none).
+int fitRow(ModelBench& bench, const QString& label) {
+  auto* table = child<QTableWidget>(bench, "fitTable");
+  for (int row = 0; row < table->rowCount(); ++row)
+    if (table->item(row, 0) && table->item(row, 0)->text().startsWith(label))
+      return row;
+  return -1;
+}
+
+QTableWidgetItem* fitCell(ModelBench& bench, const QString& label, int column) {
+  const int row = fitRow(bench, label);
+  EXPECT_GE(row, 0) << label.toStdString();
+  return row < 0 ? nullptr : child<QTableWidget>(bench, "fitTable")->item(row, column);
+}
+
+/// Every cell of the fit table, row by row.
+QStringList tableText(ModelBench& bench) {
+  auto* table = child<QTableWidget>(bench, "fitTable");
+  QStringList cells;
+  for (int row = 0; row < table->rowCount(); ++row)
+    for (int column = 0; column < table->columnCount(); ++column)
+      cells << (table->item(row, column) ? table->item(row, column)->text() : QString());
+  return cells;
+}
+
+bool near(double a, double b) {
+  return std::fabs(a - b) <= 1e-9 * std::max(std::fabs(a), std::fabs(b)) + 1e-12;
+}
+
+/// Fits with the default parameters to `ids`; returns the wall time in seconds.
+double fitAndWait(ModelBench& bench, const std::vector<std::int64_t>& ids) {
+  bench.setFitRuns(FitRuns::instance().path(), ids);
+  QElapsedTimer timer;
+  timer.start();
+  child<QPushButton>(bench, "fit")->click();
+  EXPECT_TRUE(child<QPushButton>(bench, "fitCancel")->isEnabled());
+  EXPECT_TRUE(test::waitUntil([&] { return fitIdle(bench); }, std::chrono::minutes(5)));
+  return static_cast<double>(timer.elapsed()) / 1e3;
+}
+
+TEST(ModelBench, TheFitComputesWhatTheLibraryComputesAndShowsBeforeAndAfter) {
+  test::guiApplication();
+  const FitRuns& runs = FitRuns::instance();
+  ModelBench bench(test::configPath("bag_a_ats.case.json"));
+  EXPECT_TRUE(child<QCheckBox>(bench, "fitParam_xi")->isChecked());
+  EXPECT_TRUE(child<QCheckBox>(bench, "fitParam_cd")->isChecked());
+  for (const char* name : {"fitParam_theta", "fitParam_a0", "fitParam_leak", "fitParam_x0"})
+    EXPECT_FALSE(child<QCheckBox>(bench, name)->isChecked()) << name;
+  EXPECT_FALSE(child<QPushButton>(bench, "fitApply")->isEnabled());
+
+  const double seconds = fitAndWait(bench, runs.ids);
+  std::cout << "GUI fit of xi, cd to 3 runs: " << seconds << " s (click to results)\n";
+  EXPECT_EQ(child<QLineEdit>(bench, "fitDatabase")->text().toStdString(), runs.path());
+  EXPECT_EQ(child<QLineEdit>(bench, "fitRuns")->text(),
+            QString("%1, %2, %3").arg(runs.ids[0]).arg(runs.ids[1]).arg(runs.ids[2]));
+  const QString message = child<QLabel>(bench, "fitMessage")->text();
+  EXPECT_TRUE(message.startsWith("fit done")) << message.toStdString();
+  EXPECT_TRUE(
+      child<QPlainTextEdit>(bench, "fitProgress")->toPlainText().startsWith("iteration 0: cost"));
+
+  const analysis::FitResult direct = fitDirectly(runs.ids, "xi,cd");
+  ASSERT_EQ(direct.keys.size(), 2u);
+  EXPECT_LE(direct.costAfter, direct.costBefore);
+  for (std::size_t j = 0; j < direct.keys.size(); ++j) {
+    const QString label = QString::fromStdString(j == 0 ? "xi (" : "cd (");
+    QTableWidgetItem* before = fitCell(bench, label, 1);
+    QTableWidgetItem* after = fitCell(bench, label, 2);
+    ASSERT_TRUE(before && after);
+    EXPECT_TRUE(near(after->data(Qt::UserRole).toDouble(), direct.values[j]))
+        << direct.keys[j] << ": " << after->data(Qt::UserRole).toDouble() << " vs "
+        << direct.values[j];
+    EXPECT_DOUBLE_EQ(before->data(Qt::UserRole).toDouble(), direct.parameters[j].initial);
+    EXPECT_TRUE(after->text().startsWith(QString::number(direct.values[j], 'g', 6) + " ± "))
+        << after->text().toStdString();
+  }
+  for (std::size_t s = 0; s < runs.ids.size(); ++s) {
+    const QString run = QString("run %1 ISO 18571 ").arg(runs.ids[s]);
+    QTableWidgetItem* velocity = fitCell(bench, run + "velocity", 2);
+    QTableWidgetItem* pressure = fitCell(bench, run + "P2", 2);
+    ASSERT_TRUE(velocity && pressure);
+    EXPECT_TRUE(near(velocity->data(Qt::UserRole).toDouble(), direct.velocityAfter[s].total));
+    EXPECT_TRUE(near(pressure->data(Qt::UserRole).toDouble(), direct.pressureAfter[s].total));
+    EXPECT_TRUE(velocity->text().contains(direct.velocityAfter[s].grade()));
+    EXPECT_EQ(fitCell(bench, run + "velocity", 1)->data(Qt::UserRole).toDouble(),
+              direct.velocityBefore[s].total);
+  }
+  QTableWidgetItem* costBefore = fitCell(bench, "cost", 1);
+  QTableWidgetItem* costAfter = fitCell(bench, "cost", 2);
+  ASSERT_TRUE(costBefore && costAfter);
+  EXPECT_TRUE(near(costBefore->data(Qt::UserRole).toDouble(), direct.costBefore));
+  EXPECT_TRUE(near(costAfter->data(Qt::UserRole).toDouble(), direct.costAfter));
+  EXPECT_LE(costAfter->data(Qt::UserRole).toDouble(), costBefore->data(Qt::UserRole).toDouble());
+  EXPECT_EQ(costAfter->text(), QString::number(direct.costAfter, 'g', 4));
+  EXPECT_TRUE(fitCell(bench, "stop reason", 2)
+                  ->text()
+                  .startsWith(QString::fromStdString(direct.stopReason)));
+
+  // The plot: per run the measured velocity and the model before and after, in ft/s.
+  auto* plot = child<Plot>(bench, "fitPlot");
+  EXPECT_EQ(plot->curveNames().size(), 3 * static_cast<int>(runs.ids.size()));
+  const QString first = QString("run %1 ").arg(runs.ids[0]);
+  const std::vector<QPointF> after = plot->curvePoints(first + "model after");
+  const std::vector<QPointF> before = plot->curvePoints(first + "model before");
+  const std::vector<QPointF> measured = plot->curvePoints(first + "measured");
+  ASSERT_FALSE(after.empty());
+  ASSERT_FALSE(before.empty());
+  ASSERT_FALSE(measured.empty());
+  {
+    // The after curve is predictShot's with the fitted values, in ft/s against ms from T0.
+    db::Database database = db::Database::open(runs.path(), db::OpenMode::ReadOnly);
+    const db::RunRecord run = db::RunStore(database).load(runs.ids[0]);
+    const analysis::ShotAnalysis shot = analysis::analyzeShot(rig::shotDataOf(run));
+    const model::Case fitted =
+        model::loadCase(test::configPath("bag_a_ats.case.json"),
+                        {"bag.area_volume_fraction_xi=" + json(direct.values[0]).dump(),
+                         "bag.discharge_coefficient_choked=" + json(direct.values[1]).dump(),
+                         "bag.discharge_coefficient_unchoked=" + json(direct.values[1]).dump()});
+    const analysis::Prediction prediction = analysis::predictShot(
+        analysis::caseForShot(fitted, run.header.setup, shot.metrics.reservoirPressureAtT0Pa),
+        shot);
+    EXPECT_TRUE(near(prediction.velocityRating.total, direct.velocityAfter[0].total));
+    ASSERT_EQ(after.size(), prediction.velocityMS.size());
+    for (std::size_t i = 0; i < after.size(); i += 50) {
+      EXPECT_NEAR(after[i].x(), prediction.timeS[i] * 1e3, 1e-9);
+      EXPECT_NEAR(after[i].y(), units::mPerSToFtPerS(prediction.velocityMS[i]), 1e-6);
+    }
+  }
+  const UnitsFor si(UnitSystem::SI);
+  const std::vector<QPointF> afterSi = plot->curvePoints(first + "model after");
+  ASSERT_EQ(afterSi.size(), after.size());
+  EXPECT_NEAR(afterSi.back().y(), after.back().y() * units::kMetrePerFoot,
+              1e-9 * std::fabs(afterSi.back().y()) + 1e-12);
+}
+
+TEST(ModelBench, ApplyWritesTheFitIntoTheCaseAndCancelKeepsThePreviousFit) {
+  test::guiApplication();
+  const FitRuns& runs = FitRuns::instance();
+  ModelBench bench(test::configPath("bag_a_ats.case.json"));
+  fitAndWait(bench, {runs.ids[0], runs.ids[1]});
+  const QStringList results = tableText(bench);
+  ASSERT_GE(fitRow(bench, "xi ("), 0);
+  const double xi = fitCell(bench, "xi (", 2)->data(Qt::UserRole).toDouble();
+  const double cd = fitCell(bench, "cd (", 2)->data(Qt::UserRole).toDouble();
+  const int lines = child<QPlainTextEdit>(bench, "fitProgress")->blockCount();
+
+  // Apply: the case text holds the fitted values (C_D0 follows C_D: the case has one C_D).
+  ASSERT_TRUE(child<QPushButton>(bench, "fitApply")->isEnabled());
+  child<QPushButton>(bench, "fitApply")->click();
+  const json document =
+      json::parse(child<QPlainTextEdit>(bench, "caseText")->toPlainText().toStdString());
+  ASSERT_TRUE(document["bag"].is_object());
+  const model::Case applied = model::parseCase(document, ATS_CONFIG_DIR);
+  EXPECT_EQ(applied.bag.areaVolumeFraction, xi);
+  EXPECT_EQ(applied.bag.dischargeChoked, cd);
+  EXPECT_EQ(applied.bag.dischargeUnchoked, cd);
+  const model::Case shipped = model::loadCase(test::configPath("bag_a_ats.case.json"));
+  EXPECT_EQ(applied.bag.x0M, shipped.bag.x0M);
+  EXPECT_EQ(applied.reservoir.pressureGaugePa, shipped.reservoir.pressureGaugePa);
+  EXPECT_TRUE(child<QLabel>(bench, "fitMessage")->text().contains("bags/bag_a.bag.json"));
+  EXPECT_TRUE(child<QPushButton>(bench, "sweep")->isEnabled());  // the text is a valid case
+
+  // Cancel: a fit of three parameters ends early and the table still shows the first fit.
+  child<QCheckBox>(bench, "fitParam_theta")->setChecked(true);
+  child<QPushButton>(bench, "fit")->click();
+  child<QPushButton>(bench, "fitCancel")->click();
+  ASSERT_TRUE(test::waitUntil([&] { return fitIdle(bench); }));
+  EXPECT_TRUE(child<QLabel>(bench, "fitMessage")->text().contains("cancelled"));
+  EXPECT_EQ(tableText(bench), results);
+  EXPECT_LE(child<QPlainTextEdit>(bench, "fitProgress")->blockCount(), lines);
+  EXPECT_TRUE(child<QPushButton>(bench, "fitApply")->isEnabled());
+}
+
+TEST(ModelBench, AFitToAMissingRunOrARunWithoutT0NamesIt) {
+  test::guiApplication();
+  const FitRuns& runs = FitRuns::instance();
+  ModelBench bench(test::configPath("bag_a_ats.case.json"));
+  auto* message = child<QLabel>(bench, "fitMessage");
+
+  bench.setFitRuns(runs.path(), {});
+  child<QPushButton>(bench, "fit")->click();
+  EXPECT_TRUE(message->text().contains("no runs")) << message->text().toStdString();
+  EXPECT_TRUE(message->styleSheet().contains("red"));
+
+  child<QLineEdit>(bench, "fitRuns")->setText("1, x");
+  child<QPushButton>(bench, "fit")->click();
+  EXPECT_TRUE(message->text().contains("'x' is not a run id")) << message->text().toStdString();
+
+  bench.setFitRuns(runs.path(), {runs.ids[0], 999});
+  child<QPushButton>(bench, "fit")->click();
+  ASSERT_TRUE(test::waitUntil([&] { return fitIdle(bench); }));
+  EXPECT_TRUE(message->text().contains("run 999")) << message->text().toStdString();
+  EXPECT_TRUE(message->styleSheet().contains("red"));
+  EXPECT_EQ(child<QTableWidget>(bench, "fitTable")->rowCount(), 0);
+  EXPECT_FALSE(child<QPushButton>(bench, "fitApply")->isEnabled());
+
+  bench.setFitRuns(runs.path(), {runs.ids[0], runs.flat});
+  child<QPushButton>(bench, "fit")->click();
+  ASSERT_TRUE(test::waitUntil([&] { return fitIdle(bench); }));
+  const QString text = message->text();
+  EXPECT_TRUE(text.contains(QString("run %1: no T0").arg(runs.flat))) << text.toStdString();
+  EXPECT_TRUE(text.contains(QString("leave run %1 out of the fit").arg(runs.flat)));
 }
 
 }  // namespace
