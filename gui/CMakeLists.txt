@@ -8,6 +8,7 @@ add_library(ats_gui STATIC
   result_view.cpp
   runs_browser.cpp
   runs_model.cpp
+  settings_page.cpp
   screenshot_tour.cpp
   setup_form.cpp
   shot_screen.cpp

@@ -54,7 +54,7 @@ if(ATS_BUILD_TESTS)
                                                ATS_STANDIN_DIR="${ATS_STANDIN_DIR}")
   add_dependencies(cli_tests ats comedi_standin)
   # The Qt GUI, offscreen (no display needed).
-  ats_add_test(gui plot display_units shot_screen runs_browser main_window tank_page model_bench
+  ats_add_test(gui plot display_units shot_screen runs_browser settings_page main_window tank_page model_bench
                ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
   target_link_libraries(gui_tests PRIVATE ats_gui ats_hw_sim Qt5::Test)
 endif()
