@@ -23,5 +23,6 @@ target_compile_definitions(ats PRIVATE ATS_DEFAULT_RIG_FILE="${ATS_CONFIG_DIR}/s
                                       ATS_DEFAULT_CASE_FILE="${ATS_CONFIG_DIR}/bag_a_ats.case.json"
                                       ATS_DEFAULT_SETUP_FILE="${ATS_CONFIG_DIR}/bag_a_ats.setup.json")
 target_link_libraries(ats PRIVATE ats_model ats_daq ats_daq_comedi ats_hw_sim ats_db ats_analysis ats_rig ats_hardware
+                                  ats_run_report
                                   CLI11::CLI11
                                   ats_warnings)

@@ -48,13 +48,14 @@ if(ATS_BUILD_TESTS)
   ats_add_test(rig shot_setup checklist shot_products report rupture_detector shot_controller
                shot_property)
   target_link_libraries(rig_tests PRIVATE ats_rig ats_hw_sim)
-  ats_add_test(cli cli shot_cli)
+  ats_add_test(cli cli shot_cli report_pdf_cli)
   target_link_libraries(cli_tests PRIVATE ats_db ats_daq ats_hw_sim ats_rig)
   target_compile_definitions(cli_tests PRIVATE ATS_CLI="$<TARGET_FILE:ats>"
                                                ATS_STANDIN_DIR="${ATS_STANDIN_DIR}")
   add_dependencies(cli_tests ats comedi_standin)
   # The Qt GUI, offscreen (no display needed).
-  ats_add_test(gui plot display_units shot_screen runs_browser settings_page main_window tank_page model_bench
+  ats_add_test(gui plot run_report display_units shot_screen runs_browser main_window tank_page
+               model_bench settings_page
                ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
   target_link_libraries(gui_tests PRIVATE ats_gui ats_hw_sim Qt5::Test)
 endif()

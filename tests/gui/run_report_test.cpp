@@ -1,0 +1,182 @@
+// The printable run report (gui/run_report.h), painted into a QPdfWriter offscreen and read back
+// with poppler's pdfinfo and pdftotext: content that cannot fit one page runs onto more pages and
+// none of it is lost; a run whose analysis failed still renders, with its problems listed; the
+// PDF file is A4 with the report's title, and a destination that cannot be written throws.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <QPdfWriter>
+
+#include "gui/run_report.h"
+#include "model/error.h"
+#include "rig/shot_products.h"
+#include "tests/db/sample_run.h"
+#include "tests/gui/gui_fixture.h"
+#include "tests/support/cases.h"
+#include "tests/support/simulated_run.h"
+
+namespace ats::gui {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// What a shell command prints on stdout (a failure if it does not exit 0).
+std::string commandOutput(const std::string& command) {
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(::popen(command.c_str(), "r"), ::pclose);
+  std::string out;
+  if (!pipe) {
+    ADD_FAILURE() << "cannot run " << command;
+    return out;
+  }
+  char buffer[4096];
+  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe.get())) > 0;)
+    out.append(buffer, n);
+  EXPECT_EQ(::pclose(pipe.release()), 0)
+      << command << " failed: is poppler-utils installed (scripts/setup)?";
+  return out;
+}
+
+/// `text` with every run of white space made one space (a wrapped line reads as its words).
+std::string words(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    if (!std::isspace(static_cast<unsigned char>(c)))
+      out += c;
+    else if (!out.empty() && out.back() != ' ')
+      out += ' ';
+  }
+  return out;
+}
+
+/// The text of a PDF, as words().
+std::string pdfText(const std::string& path) {
+  return words(commandOutput("pdftotext -enc UTF-8 '" + path + "' -"));
+}
+
+/// One line of pdfinfo's answer, e.g. "Pages:" → "4".
+std::string pdfInfo(const std::string& path, const std::string& key) {
+  const std::string info = "\n" + commandOutput("pdfinfo '" + path + "'");
+  const auto at = info.find("\n" + key);
+  if (at == std::string::npos)
+    return {};
+  const auto begin = info.find_first_not_of(' ', at + 1 + key.size());
+  return info.substr(begin, info.find('\n', begin) - begin);
+}
+
+/// Paints the report into an A4 PDF at `path`; the page count the painter reports.
+int paintPdf(const db::RunRecord& run, const rig::ShotProducts& products, const std::string& path) {
+  QPdfWriter writer(QString::fromStdString(path));
+  writer.setPageSize(QPageSize(QPageSize::A4));
+  return paintRunReport(writer, run, products);
+}
+
+class RunReport : public ::testing::Test {
+ protected:
+  void SetUp() override { test::guiApplication(); }
+  db::test::ScratchDir dir_;
+};
+
+/// A simulated shot with everything a report shows, analysed and predicted, made once.
+const db::RunRecord& shotRun() {
+  static const db::RunRecord run = [] {
+    db::RunRecord r = test::simulatedRun(5);
+    r.id = 12;
+    r.checklist = nlohmann::json::array(
+        {{{"id", "daq"}, {"title", "DAQ present and streaming"}, {"state", "pass"}}});
+    r.counters = {{"overruns", 2}, {"scans", 3000}};
+    return r;
+  }();
+  return run;
+}
+const rig::ShotProducts& shotProducts() {
+  static const rig::ShotProducts products =
+      rig::computeProducts(shotRun(), test::shippedCase("bag_a_ats.case.json"));
+  return products;
+}
+
+TEST_F(RunReport, ManyEventsRunOntoMorePagesAndNoneIsLost) {
+  ASSERT_TRUE(shotProducts().analysis.has_value());
+  const std::string fewPath = dir_.path("few.pdf");
+  const int few = paintPdf(shotRun(), shotProducts(), fewPath);
+  EXPECT_EQ(pdfInfo(fewPath, "Pages:"), std::to_string(few));
+
+  db::RunRecord many = shotRun();
+  constexpr int kEvents = 300;  // one line each: several A4 pages of them
+  for (int i = 0; i < kEvents; ++i)
+    many.events.push_back({"2026-12-12T09:41:07.123Z", i, "check",
+                           "listed event number " + std::to_string(i) + " of the long run"});
+  const std::string manyPath = dir_.path("many.pdf");
+  const int pages = paintPdf(many, shotProducts(), manyPath);
+  EXPECT_EQ(pdfInfo(manyPath, "Pages:"), std::to_string(pages));
+  EXPECT_GE(pages, few + 3) << "300 table rows of about 11 pt need more than 3 pages of A4";
+
+  const std::string text = pdfText(manyPath);
+  for (int i = 0; i < kEvents; ++i) {
+    const std::string message = "listed event number " + std::to_string(i) + " of the long run";
+    ASSERT_NE(text.find(message), std::string::npos) << "lost: " << message;
+  }
+  // The counters come after the events: the report goes on past the long table.
+  EXPECT_NE(text.find("overruns 2"), std::string::npos) << text.substr(text.size() - 2000);
+}
+
+TEST_F(RunReport, AFailedAnalysisStillRendersWithItsProblems) {
+  // The synthetic shot of the db tests without its bag pressure channel: no P2, no T0, no
+  // analysis (T0 is where P2 rises).
+  db::RunRecord run = db::test::sampleRun();
+  run.channels.erase(
+      std::remove_if(run.channels.begin(), run.channels.end(),
+                     [](const db::ChannelRecord& c) { return c.role == "bag_pressure"; }),
+      run.channels.end());
+  const rig::ShotProducts products =
+      rig::computeProducts(run, test::shippedCase("bag_a_ats.case.json"));
+  ASSERT_FALSE(products.analysis.has_value());
+  ASSERT_FALSE(products.problems.empty());
+
+  const std::string path = dir_.path("failed.pdf");
+  EXPECT_GE(paintPdf(run, products, path), 1);
+  const std::string text = pdfText(path);
+  EXPECT_NE(text.find("Problems"), std::string::npos) << text;
+  for (const std::string& problem : products.problems) {
+    EXPECT_NE(text.find(words(problem)), std::string::npos)
+        << "missing problem: " << problem << "\n"
+        << text;
+  }
+  EXPECT_NE(text.find("— (no analysis)"), std::string::npos) << text;
+  EXPECT_NE(text.find("as recorded (unfiltered)"), std::string::npos) << text;
+}
+
+TEST_F(RunReport, ThePdfFileIsA4WithTheReportTitle) {
+  const std::string path = dir_.path("run.pdf");
+  writeRunReportPdf(shotRun(), shotProducts(), path);
+  EXPECT_NE(pdfInfo(path, "Page size:").find("(A4)"), std::string::npos);
+  EXPECT_EQ(pdfInfo(path, "Title:"), runReportTitle(shotRun()));
+  EXPECT_NE(runReportTitle(shotRun()).find("run 12"), std::string::npos);
+  // Nothing but the report is left in the folder: the temporary file was renamed.
+  std::size_t files = 0;
+  for (const auto& entry : fs::directory_iterator(dir_.dir())) {
+    (void)entry;
+    ++files;
+  }
+  EXPECT_EQ(files, 1u);
+}
+
+TEST_F(RunReport, ADestinationThatCannotBeWrittenThrowsSayingWhatToDo) {
+  try {
+    writeRunReportPdf(shotRun(), shotProducts(), "/proc/no-such-folder/run.pdf");
+    FAIL() << "wrote into /proc";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/proc/no-such-folder/run.pdf"), std::string::npos)
+        << e.what();
+    EXPECT_FALSE(e.hint().empty());
+  }
+}
+
+}  // namespace
+}  // namespace ats::gui
