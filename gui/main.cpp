@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 
 #include <QApplication>
 #include <QCommandLineParser>
@@ -37,8 +38,10 @@ int main(int argc, char** argv) {
                                      ATS_DEFAULT_RIG_FILE);
   const QCommandLineOption setupOption("setup", "Setup file the shot screen starts with.", "SETUP",
                                        ATS_DEFAULT_SETUP_FILE);
-  const QCommandLineOption dbOption("db", "Database (default: $ATS_DB, else $XDG_DATA_HOME/ats).",
-                                    "FILE");
+  const QCommandLineOption dbOption(
+      "db",
+      "Database (default: $ATS_DB, else the one chosen in Settings, else $XDG_DATA_HOME/ats).",
+      "FILE");
   const QCommandLineOption paceOption("pace", "Simulated rig only: realtime (default) or fast.",
                                       "PACE");
   const QCommandLineOption screenshotsOption(
@@ -59,8 +62,9 @@ int main(int argc, char** argv) {
         parser.isSet(setupOption), parser.value(setupOption).toStdString());
     if (setup.operatorName.empty())
       setup.operatorName = ats::rig::loginName();
-    const std::string dbPath = parser.isSet(dbOption) ? parser.value(dbOption).toStdString()
-                                                      : ats::db::Database::defaultPath();
+    const std::string dbPath = ats::gui::MainWindow::databasePath(
+        parser.isSet(dbOption) ? std::optional(parser.value(dbOption).toStdString())
+                               : std::nullopt);
     ats::cli::Hardware hardware = ats::cli::makeHardware(rig);
     ats::rig::ControllerOptions options;
     options.databasePath = dbPath;

@@ -7,9 +7,12 @@
 #include <QShortcut>
 #include <QTabWidget>
 
+#include "db/database.h"
+#include "gui/display_units.h"
 #include "gui/log_panel.h"
 #include "gui/model_bench.h"
 #include "gui/runs_browser.h"
+#include "gui/settings_page.h"
 #include "gui/shot_screen.h"
 #include "gui/tank_page.h"
 #include "model/log.h"
@@ -19,6 +22,11 @@ namespace ats::gui {
 MainWindow::MainWindow(ShotWorker& worker, const daq::RigFile& rig, const rig::ShotSetup& setup,
                        const std::string& databasePath, QWidget* parent)
     : QMainWindow(parent), worker_(worker) {
+  askUnsavedSettings = [this](const QString& question) {
+    return QMessageBox::question(this, "Unsaved rig file", question,
+                                 QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel,
+                                 QMessageBox::Save);
+  };
   setWindowTitle("ATS Control — " + QString::fromStdString(rig.name));
   tabs_ = new QTabWidget(this);
   tabs_->setObjectName("tabs");
@@ -26,12 +34,22 @@ MainWindow::MainWindow(ShotWorker& worker, const daq::RigFile& rig, const rig::S
   runs_ = new RunsBrowser(databasePath, tabs_);
   bench_ = new ModelBench(setup.bagCasePath, tabs_);
   tank_ = new TankPage(tabs_);
+  settings_ = new SettingsPage(QString::fromStdString(rig.path),
+                               QString::fromStdString(databasePath), tabs_);
   tabs_->addTab(shot_, "&Shot");
   tabs_->addTab(runs_, "&Runs");
   tabs_->addTab(bench_, "&Model");
   tabs_->addTab(tank_, "&Tank test");
+  tabs_->addTab(settings_, "Se&ttings");
   setCentralWidget(tabs_);
   connect(shot_, &ShotScreen::runStored, runs_, &RunsBrowser::refresh);
+  bench_->setFitRuns(databasePath, {});
+  connect(runs_, &RunsBrowser::fitRequested, this,
+          [this, databasePath](const std::vector<std::int64_t>& runs) {
+            bench_->setFitRuns(databasePath, runs);
+            tabs_->setCurrentWidget(bench_);
+          });
+  rememberSettings();
 
   log_ = new LogPanel(this);
   auto* dock = new QDockWidget("Log", this);
@@ -62,6 +80,30 @@ rig::ShotSetup MainWindow::initialSetup(bool given, const std::string& path) {
   return rig::loadSetupFile(path);
 }
 
+std::string MainWindow::databasePath(const std::optional<std::string>& given) {
+  if (given)
+    return *given;
+  if (qEnvironmentVariableIsEmpty("ATS_DB")) {
+    const QString chosen = QSettings().value("database/path").toString();
+    if (!chosen.isEmpty())
+      return chosen.toStdString();
+  }
+  return db::Database::defaultPath();
+}
+
+/// The display units and the database chosen in the settings are kept for the next session.
+void MainWindow::rememberSettings() {
+  DisplayUnits& units = DisplayUnits::instance();
+  units.setSystem(systemFromKey(QSettings().value("display/units").toString()));
+  connect(&units, &DisplayUnits::changed, this, [] {
+    QSettings().setValue("display/units", systemKey(DisplayUnits::instance().system()));
+  });
+  connect(settings_, &SettingsPage::databaseChosen, this, [](const QString& path) {
+    QSettings().setValue("database/path", path);
+    log::get("gui")->info("database {} chosen: used from the next start", path.toStdString());
+  });
+}
+
 void MainWindow::restoreLayout() {
   QSettings settings;
   if (!restoreGeometry(settings.value("window/geometry").toByteArray()))
@@ -71,6 +113,15 @@ void MainWindow::restoreLayout() {
 }
 
 void MainWindow::closeEvent(QCloseEvent* event) {
+  if (settings_->hasUnsavedChanges()) {
+    const QMessageBox::StandardButton answer = askUnsavedSettings(
+        "The rig file " + settings_->rigPath() + " has unsaved changes. Save them?");
+    if (answer == QMessageBox::Cancel || (answer == QMessageBox::Save && !settings_->saveRig())) {
+      tabs_->setCurrentWidget(settings_);
+      event->ignore();
+      return;
+    }
+  }
   worker_.requestAbort();
   QSettings settings;
   settings.setValue("window/geometry", saveGeometry());

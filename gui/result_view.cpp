@@ -5,9 +5,11 @@
 
 #include <QEvent>
 #include <QFileDialog>
+#include <QHBoxLayout>
 #include <QHeaderView>
 #include <QLabel>
 #include <QMessageBox>
+#include <QPushButton>
 #include <QSplitter>
 #include <QStyle>
 #include <QTabWidget>
@@ -19,6 +21,7 @@
 
 #include "gui/display_units.h"
 #include "gui/plot.h"
+#include "gui/run_report.h"
 #include "rig/shot_products.h"
 
 namespace ats::gui {
@@ -190,6 +193,10 @@ QStringList fillCountersTable(QTableWidget& table,
 }
 
 ResultView::ResultView(QWidget* parent) : QWidget(parent) {
+  askReportPath = [this](const QString& suggested) {
+    return QFileDialog::getSaveFileName(this, "Save the PDF report", suggested,
+                                        "PDF document (*.pdf)");
+  };
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(0, 0, 0, 0);
   auto* split = new QSplitter(Qt::Vertical, this);
@@ -236,7 +243,18 @@ ResultView::ResultView(QWidget* parent) : QWidget(parent) {
   tabs_->addTab(metrics_, "Metrics");
   tabs_->addTab(events_, "Events");
   tabs_->addTab(counters_, "Counters");
-  for (QWidget* w : std::initializer_list<QWidget*>{status_, score_, anomalies_, problems_, tabs_})
+  reportPdf_ = new QPushButton("Save PDF report…", bottom);
+  reportPdf_->setObjectName("reportPdf");
+  reportPdf_->setToolTip(
+      "The printable report of this run: plots, setup, checklist, metrics "
+      "(the same as `ats report RUN --format pdf`)");
+  reportPdf_->setEnabled(false);
+  connect(reportPdf_, &QPushButton::clicked, this, &ResultView::saveReportPdf);
+  auto* statusRow = new QHBoxLayout;
+  statusRow->addWidget(status_, 1);
+  statusRow->addWidget(reportPdf_, 0, Qt::AlignTop);
+  bottomLayout->addLayout(statusRow);
+  for (QWidget* w : std::initializer_list<QWidget*>{score_, anomalies_, problems_, tabs_})
     bottomLayout->addWidget(w);
   split->addWidget(bottom);
   bottom->setMinimumHeight(170);  // the result tables keep a few rows on a small screen
@@ -251,11 +269,27 @@ ResultView::ResultView(QWidget* parent) : QWidget(parent) {
   connect(&DisplayUnits::instance(), &DisplayUnits::changed, this, &ResultView::redrawInNewUnits);
 }
 
+void ResultView::saveReportPdf() {
+  if (!shownResult_ || !shownResult_->record)
+    return;
+  const db::RunRecord& record = *shownResult_->record;
+  const QString path = askReportPath(QString("run-%1-report.pdf").arg(record.id));
+  if (path.isEmpty())
+    return;
+  try {
+    writeRunReportPdf(record, shownResult_->products, path.toStdString());
+    status_->setText(
+        QString("<b>Run %1</b> — PDF report saved to %2").arg(record.id).arg(path.toHtmlEscaped()));
+  } catch (const std::exception& e) {
+    QMessageBox::warning(this, "PDF report", QString::fromStdString(e.what()));
+  }
+}
+
 void ResultView::titleValueAxes() {
-  pressure_->setAxisTitle(QwtPlot::yLeft, shown().titled("pressure", Quantity::GaugePressure));
-  acceleration_->setAxisTitle(QwtPlot::yLeft,
+  pressure_->setAxisLabel(QwtPlot::yLeft, shown().titled("pressure", Quantity::GaugePressure));
+  acceleration_->setAxisLabel(QwtPlot::yLeft,
                               shown().titled("acceleration", Quantity::Acceleration));
-  velocity_->setAxisTitle(QwtPlot::yLeft, shown().titled("velocity", Quantity::Velocity));
+  velocity_->setAxisLabel(QwtPlot::yLeft, shown().titled("velocity", Quantity::Velocity));
 }
 
 void ResultView::redrawInNewUnits() {
@@ -270,13 +304,14 @@ void ResultView::clear() {
   live_ = false;
   liveTimer_->stop();
   shownResult_.reset();
+  reportPdf_->setEnabled(false);
   liveTimeMs_.clear();
   liveP1Pa_.clear();
   liveP2Pa_.clear();
   liveAccelerationMS2_.clear();
   for (Plot* plot : {pressure_, acceleration_, velocity_}) {
     plot->clearCurves();
-    plot->setAxisTitle(QwtPlot::xBottom, "time from T0 (ms)");
+    plot->setAxisLabel(QwtPlot::xBottom, "time from T0 (ms)");
   }
   metrics_->setRowCount(0);
   events_->setRowCount(0);
@@ -296,7 +331,7 @@ void ResultView::startLive() {
   clear();
   live_ = true;
   for (Plot* plot : {pressure_, acceleration_})
-    plot->setAxisTitle(QwtPlot::xBottom, "time from the start of the acquisition (ms)");
+    plot->setAxisLabel(QwtPlot::xBottom, "time from the start of the acquisition (ms)");
   status_->setText("Acquiring… (live)");
 }
 
@@ -336,6 +371,7 @@ void ResultView::showResult(const ShotResult& result) {
     return;
   }
   shownResult_ = result;
+  reportPdf_->setEnabled(true);
   const db::RunRecord& record = *result.record;
   QString status = QString("<b>Run %1</b> — %2").arg(record.id).arg(db::toString(record.status));
   if (!result.reportPath.isEmpty())
@@ -360,7 +396,7 @@ void ResultView::showResult(const ShotResult& result) {
 void ResultView::showCurves(const ShotResult& result) {
   for (Plot* plot : {pressure_, acceleration_, velocity_}) {
     plot->clearCurves();
-    plot->setAxisTitle(QwtPlot::xBottom, "time from T0 (ms)");
+    plot->setAxisLabel(QwtPlot::xBottom, "time from T0 (ms)");
   }
   const rig::ShotProducts& products = result.products;
   if (products.analysis) {
@@ -400,7 +436,7 @@ void ResultView::showCurves(const ShotResult& result) {
     return shown().fromSi(quantity, values);
   };
   for (Plot* plot : {pressure_, acceleration_, velocity_})
-    plot->setAxisTitle(QwtPlot::xBottom, "time (ms)");
+    plot->setAxisLabel(QwtPlot::xBottom, "time (ms)");
   setCurve(*pressure_, "P1", t, channel("reservoir_pressure", Quantity::GaugePressure),
            measuredPen(0));
   setCurve(*pressure_, "P2", t, channel("bag_pressure", Quantity::GaugePressure), measuredPen(1));

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -12,6 +13,7 @@
 #include "gui/shot_worker.h"
 
 class QLabel;
+class QPushButton;
 class QTabWidget;
 class QTableWidget;
 class QTimer;
@@ -28,11 +30,16 @@ class Plot;
 ///
 /// Object names: plots `pressurePlot`, `accelerationPlot`, `velocityPlot` (each with an
 /// `<plot>Export` button); tables `metrics`, `events`, `counters`; labels `score`,
-/// `resultStatus`, `anomalies`, `problems`; the tab widget `resultTabs`.
+/// `resultStatus`, `anomalies`, `problems`; the tab widget `resultTabs`; the button `reportPdf`
+/// (the printable report of the run shown, gui/run_report.h).
 class ResultView : public QWidget {
   Q_OBJECT
  public:
   explicit ResultView(QWidget* parent = nullptr);
+
+  /// Asks where to save the PDF report, from a suggested file name; empty cancels. Default:
+  /// QFileDialog. Replaceable (tests).
+  std::function<QString(const QString& suggested)> askReportPath;
 
   /// Empties plots and tables (a new check or shot begins).
   void clear();
@@ -50,6 +57,7 @@ class ResultView : public QWidget {
 
  private:
   void replotLive();
+  void saveReportPdf();
   void titleValueAxes();
   /// The display units changed: the live curves or the result shown again in the new ones.
   void redrawInNewUnits();
@@ -63,6 +71,7 @@ class ResultView : public QWidget {
   Plot* acceleration_ = nullptr;
   Plot* velocity_ = nullptr;
   QLabel* status_ = nullptr;
+  QPushButton* reportPdf_ = nullptr;
   QLabel* score_ = nullptr;
   QLabel* anomalies_ = nullptr;
   QLabel* problems_ = nullptr;

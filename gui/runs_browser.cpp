@@ -37,6 +37,7 @@
 #include "db/run_store.h"
 #include "gui/display_units.h"
 #include "gui/plot.h"
+#include "gui/run_report.h"
 #include "gui/runs_model.h"
 #include "model/case_file.h"
 #include "model/error.h"
@@ -267,6 +268,8 @@ QString fileFilterFor(const QString& suggested) {
     return "CSV (*.csv);;All files (*)";
   if (suffix == "zip")
     return "ISO-MME archive (*.zip);;All files (*)";
+  if (suffix == "pdf")
+    return "PDF document (*.pdf);;All files (*)";
   return "PNG image (*.png);;SVG drawing (*.svg);;PDF document (*.pdf)";
 }
 
@@ -469,10 +472,17 @@ void RunsBrowser::buildUi() {
                       &RunsBrowser::exportSelectedMme);
   exportPlot_ = button("exportPlot", "Export &plots", "Save the overlay plots as PNG, SVG or PDF",
                        &RunsBrowser::exportPlots);
+  reportPdf_ = button("reportPdf", "&Report PDF…",
+                      "Save the printable report of the opened (or current) run as PDF: plots, "
+                      "setup, checklist, metrics — the same as `ats report RUN --format pdf`",
+                      &RunsBrowser::saveReportPdf);
+  fit_ = button("fit", "&Fit model…",
+                "Fit the model's parameters to the selected runs in the model bench",
+                &RunsBrowser::requestFit);
   delete_ = button("delete", "&Delete…", "Delete the selected runs (asks first)",
                    &RunsBrowser::deleteSelected);
   auto* actions = new QHBoxLayout;
-  for (QPushButton* b : {open_, overlay_, exportCsv_, exportMme_, exportPlot_})
+  for (QPushButton* b : {open_, overlay_, exportCsv_, exportMme_, exportPlot_, reportPdf_, fit_})
     actions->addWidget(b);
   actions->addStretch(1);
   actions->addWidget(delete_);
@@ -552,8 +562,8 @@ void RunsBrowser::titleForDisplayUnits() {
   for (QLineEdit* edit : {filterStandoffMin_, filterStandoffMax_})
     edit->setToolTip("Standoff at least / at most, in " + units.unit(Quantity::Length) +
                      " (empty: any)");
-  velocityPlot_->setAxisTitle(QwtPlot::yLeft, units.titled("velocity", Quantity::Velocity));
-  pressurePlot_->setAxisTitle(QwtPlot::yLeft, units.titled("P2", Quantity::GaugePressure));
+  velocityPlot_->setAxisLabel(QwtPlot::yLeft, units.titled("velocity", Quantity::Velocity));
+  pressurePlot_->setAxisLabel(QwtPlot::yLeft, units.titled("P2", Quantity::GaugePressure));
 }
 
 void RunsBrowser::applyDisplayUnits() {
@@ -613,6 +623,8 @@ void RunsBrowser::updateButtons() {
   exportCsv_->setEnabled(usable && target);
   exportMme_->setEnabled(usable && target);
   exportPlot_->setEnabled(!overlaid_.empty());
+  reportPdf_->setEnabled(usable && (opened_ != 0 || table_->currentIndex().isValid()));
+  fit_->setEnabled(usable && selected);
   delete_->setEnabled(usable && target && !readOnly_);
   saveAnnotations_->setEnabled(usable && opened_ != 0 && !readOnly_);
 }
@@ -1000,6 +1012,38 @@ void RunsBrowser::exportPlots() {
   }
   exportFolder_ = info.absolutePath();
   showInfo("Plots exported to " + path + " and " + pressurePath);
+}
+
+void RunsBrowser::saveReportPdf() {
+  const std::int64_t run = opened_ != 0 ? opened_ : model_->runIdAt(table_->currentIndex().row());
+  if (!store_ || run <= 0)
+    return;
+  const QString path =
+      askExportPath(QDir(exportFolder_).filePath(QString("run-%1-report.pdf").arg(run)));
+  if (path.isEmpty())
+    return;
+  BusyCursor busy;
+  try {
+    const db::RunRecord record = store_->load(run);
+    const std::optional<model::Case> shotCase = caseOf(record.header.setup, defaultCasePath_);
+    rig::ShotProducts products;
+    if (shotCase)
+      products = rig::computeProducts(record, *shotCase);
+    else
+      products.problems.push_back("no model prediction: the run's bag case file is not found");
+    writeRunReportPdf(record, products, path.toStdString());
+  } catch (const std::exception& e) {
+    showError(QString("Cannot write the report of run %1").arg(run), e);
+    return;
+  }
+  exportFolder_ = QFileInfo(path).absolutePath();
+  showInfo(QString("Report of run %1 saved to %2").arg(run).arg(path));
+}
+
+void RunsBrowser::requestFit() {
+  const std::vector<std::int64_t> runs = selectedRuns();
+  if (!runs.empty())
+    emit fitRequested(runs);
 }
 
 void RunsBrowser::saveAnnotations() {

@@ -39,7 +39,8 @@ class RunsModel;
 /// Object names for tests and screenshots: `filterText`, `filterStatus`, `runsTable`, `open`,
 /// `overlay`, `exportCsv`, `exportMme`, `delete`, `notes`, `tags`, `saveAnnotations`, plots
 /// `overlayVelocityPlot`, `overlayPressurePlot`, label `runCount`. Also: filters
-/// `filterOperator`, `filterBag`, `filterStandoffMin`, `filterStandoffMax` (in); `exportPlot`;
+/// `filterOperator`, `filterBag`, `filterStandoffMin`, `filterStandoffMax` (display units);
+/// `exportPlot`, `reportPdf` (the printable report), `fit` (fit the model to the selection);
 /// the opened run's `details`; labels `message` (what an action did, or the error) and
 /// `readOnlyNotice`.
 ///
@@ -55,9 +56,9 @@ class RunsBrowser : public QWidget {
   RunsBrowser(std::string databasePath, QWidget* parent = nullptr);
   ~RunsBrowser() override;
 
-  /// Asks where to export one run (or the plots), starting from `suggested` (a path whose suffix
-  /// says the format: .csv, .zip, .png); an empty answer cancels. Default: QFileDialog.
-  /// Replaceable (tests, scripted use).
+  /// Asks where to export one run (or the plots, or the report), starting from `suggested` (a
+  /// path whose suffix says the format: .csv, .zip, .png, .pdf); an empty answer cancels. Default:
+  /// QFileDialog. Replaceable (tests, scripted use).
   std::function<QString(const QString& suggested)> askExportPath;
   /// Asks the folder for the exports of several runs (each `run-<id>.csv` or
   /// `run-<id>-mme.zip`); an empty answer cancels. Default: QFileDialog.
@@ -104,6 +105,10 @@ class RunsBrowser : public QWidget {
   void exportSelectedMme();
   /// Writes both overlay plots (PNG, SVG or PDF; P2 beside, `-p2` added to the name).
   void exportPlots();
+  /// The printable PDF report of the opened run (else the current row's), asked where.
+  void saveReportPdf();
+  /// Asks the model bench to fit the selected runs (fitRequested).
+  void requestFit();
   /// Stores the opened run's notes and tags (audited with `editor`).
   void saveAnnotations();
   /// Deletes the selected runs after `confirm`.
@@ -112,6 +117,8 @@ class RunsBrowser : public QWidget {
  signals:
   void runOpened(qint64 run);
   void overlayDrawn(int runs);
+  /// "Fit model…" with these runs selected (the main window hands them to the model bench).
+  void fitRequested(const std::vector<std::int64_t>& runs);
 
  private:
   /// The filter's and the plots' unit labels in the display units.
@@ -161,6 +168,8 @@ class RunsBrowser : public QWidget {
   QPushButton* exportCsv_ = nullptr;
   QPushButton* exportMme_ = nullptr;
   QPushButton* exportPlot_ = nullptr;
+  QPushButton* reportPdf_ = nullptr;
+  QPushButton* fit_ = nullptr;
   QPushButton* delete_ = nullptr;
   QTextBrowser* details_ = nullptr;
   QPlainTextEdit* notes_ = nullptr;

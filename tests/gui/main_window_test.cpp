@@ -15,7 +15,11 @@
 #include <QTabWidget>
 #include <QThread>
 
+#include "db/database.h"
+#include "db/run_store.h"
+#include "gui/display_units.h"
 #include "gui/runs_browser.h"
+#include "gui/settings_page.h"
 #include "gui/shot_screen.h"
 #include "hw_sim/sim_backend.h"
 #include "hw_sim/sim_settings.h"
@@ -25,6 +29,7 @@
 #include "tests/gui/gui_fixture.h"
 #include "tests/support/cases.h"
 #include "tests/support/log_guard.h"
+#include "tests/support/simulated_run.h"
 
 namespace ats::gui {
 namespace {
@@ -84,11 +89,12 @@ class MainWindowTest : public ::testing::Test {
 
 TEST_F(MainWindowTest, TheScreensAreTabsWithShortcuts) {
   auto w = window();
-  ASSERT_EQ(w->tabs()->count(), 4);
+  ASSERT_EQ(w->tabs()->count(), 5);
   EXPECT_EQ(w->tabs()->widget(0), w->shotScreen());
   EXPECT_EQ(w->tabs()->widget(1), w->runsBrowser());
   EXPECT_EQ(w->tabs()->widget(2), w->modelBench());
   EXPECT_EQ(w->tabs()->widget(3), w->tankPage());
+  EXPECT_EQ(w->tabs()->widget(4), w->settingsPage());
   w->tabs()->setCurrentIndex(0);
   w->activateWindow();
   ASSERT_TRUE(QTest::qWaitForWindowActive(w.get()));
@@ -96,6 +102,8 @@ TEST_F(MainWindowTest, TheScreensAreTabsWithShortcuts) {
   EXPECT_EQ(w->tabs()->currentIndex(), 1);
   QTest::keyClick(w.get(), Qt::Key_4, Qt::ControlModifier);
   EXPECT_EQ(w->tabs()->currentIndex(), 3);
+  QTest::keyClick(w.get(), Qt::Key_5, Qt::ControlModifier);
+  EXPECT_EQ(w->tabs()->currentIndex(), 4);
   QTest::keyClick(w.get(), Qt::Key_1, Qt::ControlModifier);
   EXPECT_EQ(w->tabs()->currentIndex(), 0);
 }
@@ -142,6 +150,83 @@ TEST_F(MainWindowTest, TheSetupAsLastEnteredIsTheNextSessionsStart) {
   const test::ExpectedWarnings warning;
   EXPECT_EQ(MainWindow::initialSetup(false, shipped).standoffM, 0.0);
   EXPECT_EQ(warning.count(), 1);
+}
+
+TEST_F(MainWindowTest, FitModelInTheRunsBrowserHandsTheSelectionToTheBench) {
+  std::vector<std::int64_t> ids;
+  {
+    db::Database database = db::Database::open(dir_.path());
+    db::RunStore runs(database);
+    for (const std::uint64_t seed : {1, 2})
+      ids.push_back(runs.insertRun(test::simulatedRun(seed)));
+  }
+  auto w = window();
+  auto* table = w->runsBrowser()->findChild<QAbstractItemView*>("runsTable");
+  ASSERT_TRUE(test::waitUntil([&] { return table->model()->rowCount() == 2; }));
+  table->selectAll();
+  w->runsBrowser()->findChild<QPushButton*>("fit")->click();
+  EXPECT_EQ(w->tabs()->currentWidget(), w->modelBench());
+  const QString chosen = w->modelBench()->findChild<QLineEdit*>("fitRuns")->text();
+  for (const std::int64_t id : ids)
+    EXPECT_TRUE(chosen.contains(QString::number(id))) << chosen.toStdString();
+  EXPECT_EQ(w->modelBench()->findChild<QLineEdit*>("fitDatabase")->text().toStdString(),
+            dir_.path());
+}
+
+TEST_F(MainWindowTest, UnsavedRigEditsAreAskedAboutBeforeClosing) {
+  auto w = window();
+  auto* name = w->settingsPage()->findChild<QLineEdit*>("rigName");
+  ASSERT_NE(name, nullptr);
+  name->setText(name->text() + " (edited)");
+  ASSERT_TRUE(w->settingsPage()->hasUnsavedChanges());
+  int asked = 0;
+  w->askUnsavedSettings = [&](const QString& question) {
+    ++asked;
+    EXPECT_TRUE(question.contains(w->settingsPage()->rigPath()));
+    return QMessageBox::Cancel;
+  };
+  EXPECT_FALSE(w->close());  // cancelled: the window stays, on the settings
+  EXPECT_EQ(asked, 1);
+  EXPECT_TRUE(w->isVisible());
+  EXPECT_EQ(w->tabs()->currentWidget(), w->settingsPage());
+  w->askUnsavedSettings = [&](const QString&) {
+    ++asked;
+    return QMessageBox::Discard;  // never Save here: the rig file is the shipped one
+  };
+  EXPECT_TRUE(w->close());
+  EXPECT_EQ(asked, 2);
+}
+
+TEST_F(MainWindowTest, TheDisplayUnitsAreRememberedAcrossSessions) {
+  QSettings().clear();
+  struct BackToLab {
+    ~BackToLab() { DisplayUnits::instance().setSystem(UnitSystem::Lab); }
+  } backToLab;
+  {
+    auto w = window();
+    EXPECT_EQ(DisplayUnits::instance().system(), UnitSystem::Lab);  // nothing remembered
+    DisplayUnits::instance().setSystem(UnitSystem::SI);
+    w->close();
+  }
+  DisplayUnits::instance().setSystem(UnitSystem::Lab);
+  auto again = window();
+  EXPECT_EQ(DisplayUnits::instance().system(), UnitSystem::SI);
+}
+
+TEST_F(MainWindowTest, TheDatabaseIsTheGivenOneElseAtsDbElseTheChosenOne) {
+  QSettings().clear();
+  const QByteArray atsDb = qgetenv("ATS_DB");
+  qunsetenv("ATS_DB");
+  EXPECT_EQ(MainWindow::databasePath(std::nullopt), db::Database::defaultPath());
+  QSettings().setValue("database/path", "/data/lab/chosen.sqlite");
+  EXPECT_EQ(MainWindow::databasePath(std::nullopt), "/data/lab/chosen.sqlite");
+  EXPECT_EQ(MainWindow::databasePath(std::string("/given.sqlite")), "/given.sqlite");
+  qputenv("ATS_DB", "/env/runs.sqlite");
+  EXPECT_EQ(MainWindow::databasePath(std::nullopt), "/env/runs.sqlite");
+  if (atsDb.isNull())
+    qunsetenv("ATS_DB");
+  else
+    qputenv("ATS_DB", atsDb);
 }
 
 TEST_F(MainWindowTest, TheLogPanelShowsWhatTheCoreLoggersSay) {
