@@ -53,13 +53,9 @@ class DisplayUnits : public QObject {
   void setSystem(UnitSystem system);
 
   double fromSi(Quantity quantity, double si) const { return gui::fromSi(system_, quantity, si); }
-  double toSi(Quantity quantity, double shown) const { return gui::toSi(system_, quantity, shown); }
   QString unit(Quantity quantity) const { return unitSymbol(system_, quantity); }
   QString text(Quantity quantity, double si, int decimals) const {
     return valueText(system_, quantity, si, decimals);
-  }
-  QString inOtherSystem(Quantity quantity, double si) const {
-    return otherSystemText(system_, quantity, si);
   }
   /// An axis or column title: "velocity (ft/s)".
   QString titled(const QString& what, Quantity quantity) const {

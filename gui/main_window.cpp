@@ -28,6 +28,9 @@ MainWindow::MainWindow(ShotWorker& worker, const daq::RigFile& rig, const rig::S
                                  QMessageBox::Save);
   };
   setWindowTitle("ATS Control — " + QString::fromStdString(rig.name));
+  // Before the screens are made, so that they start in the units (no conversion at start).
+  DisplayUnits::instance().setSystem(
+      systemFromKey(QSettings().value("display/units").toString()));
   tabs_ = new QTabWidget(this);
   tabs_->setObjectName("tabs");
   shot_ = new ShotScreen(worker, rig, setup, tabs_);
@@ -94,7 +97,6 @@ std::string MainWindow::databasePath(const std::optional<std::string>& given) {
 /// The display units and the database chosen in the settings are kept for the next session.
 void MainWindow::rememberSettings() {
   DisplayUnits& units = DisplayUnits::instance();
-  units.setSystem(systemFromKey(QSettings().value("display/units").toString()));
   connect(&units, &DisplayUnits::changed, this, [] {
     QSettings().setValue("display/units", systemKey(DisplayUnits::instance().system()));
   });

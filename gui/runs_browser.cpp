@@ -47,8 +47,12 @@
 namespace ats::gui {
 namespace {
 
+/// A filter field's text as the browser wrote it on a unit switch, and its exact value in m.
+constexpr const char* kWrittenText = "writtenText";
+constexpr const char* kWrittenSi = "writtenSi";
+
 /// A standoff in a curve's name: "4.0 in", "102 mm".
-QString lengthText(double metres) {
+QString standoffLabel(double metres) {
   const DisplayUnits& units = DisplayUnits::instance();
   const int digits = units.system() == UnitSystem::Lab ? 1 : 0;
   return QString("%1 %2")
@@ -566,15 +570,26 @@ void RunsBrowser::titleForDisplayUnits() {
   pressurePlot_->setAxisLabel(QwtPlot::yLeft, units.titled("P2", Quantity::GaugePressure));
 }
 
+std::optional<double> RunsBrowser::typedStandoff(const QLineEdit* edit) const {
+  const QVariant written = edit->property(kWrittenText);
+  if (written.isValid() && !edit->text().isEmpty() && written.toString() == edit->text())
+    return edit->property(kWrittenSi).toDouble();
+  bool ok = false;
+  const double shown = edit->text().trimmed().toDouble(&ok);
+  return ok ? std::optional<double>(toSi(filterUnits_, Quantity::Length, shown)) : std::nullopt;
+}
+
 void RunsBrowser::applyDisplayUnits() {
   const UnitSystem next = DisplayUnits::instance().system();
   for (QLineEdit* edit : {filterStandoffMin_, filterStandoffMax_}) {
-    bool ok = false;
-    const double shown = edit->text().trimmed().toDouble(&ok);
+    const std::optional<double> si = typedStandoff(edit);
+    if (!si)
+      continue;
     const QSignalBlocker quiet(edit);  // the same filter, so no new query
-    if (ok)
-      edit->setText(QLocale::c().toString(
-          fromSi(next, Quantity::Length, toSi(filterUnits_, Quantity::Length, shown)), 'g', 4));
+    edit->setText(QLocale::c().toString(fromSi(next, Quantity::Length, *si), 'g', 4));
+    // Kept exact while the text is not edited: 1.125 in is 28.575 mm, shown as 28.57.
+    edit->setProperty(kWrittenText, edit->text());
+    edit->setProperty(kWrittenSi, *si);
   }
   filterUnits_ = next;
   titleForDisplayUnits();
@@ -598,7 +613,7 @@ QString RunsBrowser::message() const {
 QString RunsBrowser::curveName(const db::RunRecord& run) {
   QString name = QString("run %1").arg(run.id);
   if (const auto standoff = numberAt(run.header.setup, "/target/standoff_m"))
-    name += " · " + lengthText(*standoff);
+    name += " · " + standoffLabel(*standoff);
   return name;
 }
 
@@ -660,16 +675,11 @@ void RunsBrowser::applyFilter() {
     const QString text = edit->text().trimmed();
     return text.isEmpty() ? std::nullopt : std::optional<std::string>(text.toStdString());
   };
-  const auto lengthOf = [this](const QLineEdit* edit) -> std::optional<double> {
-    bool ok = false;
-    const double shown = edit->text().trimmed().toDouble(&ok);
-    return ok ? std::optional<double>(toSi(filterUnits_, Quantity::Length, shown)) : std::nullopt;
-  };
   filter.text = textOf(filterText_);
   filter.operatorName = textOf(filterOperator_);
   filter.bag = textOf(filterBag_);
-  filter.standoffMinM = lengthOf(filterStandoffMin_);
-  filter.standoffMaxM = lengthOf(filterStandoffMax_);
+  filter.standoffMinM = typedStandoff(filterStandoffMin_);
+  filter.standoffMaxM = typedStandoff(filterStandoffMax_);
   const QString status = filterStatus_->currentData().toString();
   if (!status.isEmpty())
     filter.status = db::runStatusFrom(status.toStdString());

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -126,6 +127,8 @@ class RunsBrowser : public QWidget {
   /// The display units changed: typed standoffs converted, the overlay and the opened run
   /// drawn again.
   void applyDisplayUnits();
+  /// A standoff filter's value in m (none when empty or not a number), typed in filterUnits_.
+  std::optional<double> typedStandoff(const QLineEdit* edit) const;
   void openDatabase(const std::string& path);
   void buildUi();
   void scheduleFilter();

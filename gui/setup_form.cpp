@@ -82,15 +82,14 @@ SetupForm::SetupForm(const daq::RigFile& rig, const rig::ShotSetup& initial, QWi
            "The target plate, e.g. \"small target\".", false);
   addField("targetMass", "Target mass", "kg", formNumber(initial.targetMassKg),
            "The moving mass of the target, kg.", true);
-  const auto shown = [this](Quantity quantity, double si) {
-    return formNumber(fromSi(units_, quantity, si));
-  };
-  addField("standoff", "Standoff", "", shown(Quantity::Length, initial.standoffM),
-           "Distance from the folded bag to the target plate.", true);
-  addField("pressure", "Reservoir pressure", "",
-           shown(Quantity::GaugePressure, initial.reservoirPressureGaugePa), "", true);
-  addField("orifice", "Orifice diameter", "", shown(Quantity::Length, initial.orificeDiameterM),
+  addField("standoff", "Standoff", "", "", "Distance from the folded bag to the target plate.",
+           true);
+  addField("pressure", "Reservoir pressure", "", "", "", true);
+  addField("orifice", "Orifice diameter", "", "",
            "Diameter of the orifice between reservoir and bag.", true);
+  showDimension("standoff", initial.standoffM);
+  showDimension("pressure", initial.reservoirPressureGaugePa);
+  showDimension("orifice", initial.orificeDiameterM);
   showUnitLabels();
   addField("diaphragm", "Diaphragm", "", QString::fromStdString(initial.diaphragm),
            "Material and thickness of the burst diaphragm.", false);
@@ -150,8 +149,9 @@ void SetupForm::showUnitLabels() {
   for (const auto& [name, quantity] : dimensionalFields())
     fields_.at(name).unit->setText(unitSymbol(units_, quantity));
   const double maxPa = limits_.maxReservoirPressureGaugePa;
+  // Rounded down: the limit shown is one the rig accepts.
   const QString max =
-      formNumber(std::round(fromSi(units_, Quantity::GaugePressure, maxPa) * 10) / 10);
+      formNumber(std::floor(fromSi(units_, Quantity::GaugePressure, maxPa) * 10) / 10);
   const QString symbol = unitSymbol(units_, Quantity::GaugePressure);
   fields_.at("pressure").unit->setText(symbol + " (≤ " + max + ")");
   fields_.at("pressure")
@@ -163,20 +163,29 @@ void SetupForm::changeUnits() {
   const UnitSystem next = DisplayUnits::instance().system();
   if (next == units_)
     return;
-  for (const auto& [name, quantity] : dimensionalFields()) {
-    const double si = siValue(name);
-    QLineEdit* edit = fields_.at(name).edit;
-    if (std::isnan(si))
-      continue;  // what cannot be read stays as typed, with its message
-    const QSignalBlocker quiet(edit);
-    edit->setText(formNumber(fromSi(next, quantity, si)));
-  }
+  std::map<QString, double> si;
+  for (const auto& [name, quantity] : dimensionalFields())
+    si[name] = siValue(name);
   units_ = next;
+  for (const auto& [name, value] : si) {
+    if (!std::isnan(value))  // what cannot be read stays as typed, with its message
+      showDimension(name, value);
+  }
   showUnitLabels();
   validate();
 }
 
+void SetupForm::showDimension(const QString& name, double si) {
+  Field& field = fields_.at(name);
+  const QSignalBlocker quiet(field.edit);
+  field.edit->setText(formNumber(fromSi(units_, dimensionalFields().at(name), si)));
+  field.shownSi = {field.edit->text(), si};
+}
+
 double SetupForm::siValue(const QString& name) const {
+  const Field& field = fields_.at(name);
+  if (field.shownSi && field.shownSi->first == field.edit->text())
+    return field.shownSi->second;  // as written by the form: exact, not the 6 digits shown
   return toSi(units_, dimensionalFields().at(name), number(name));
 }
 

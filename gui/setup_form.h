@@ -3,6 +3,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <QString>
@@ -56,6 +57,10 @@ class SetupForm : public QWidget {
     QLabel* si = nullptr;     ///< the value in the other system (numbers only)
     QLabel* error = nullptr;  ///< the field's problems, red; hidden when none
     int row = 0;              ///< in the form's grid
+    /// The text the form wrote into a dimensional field and the exact SI value it stands for
+    /// (6 significant digits are shown): kept until the text is edited, so that a setup at
+    /// the rig's limit stays at it across a unit switch.
+    std::optional<std::pair<QString, double>> shownSi;
   };
 
   Field& addField(const QString& name, const QString& label, const QString& unit,
@@ -69,6 +74,8 @@ class SetupForm : public QWidget {
   /// The SI value of a dimensional field (standoff, pressure, orifice) as typed in the form's
   /// units; NaN when it is not a number.
   double siValue(const QString& name) const;
+  /// Writes `si` into the dimensional field `name` in the form's units.
+  void showDimension(const QString& name, double si);
   void predict(const rig::ShotSetup& setup);
   /// The number in `name`'s field (QLocale C), NaN when it is not one.
   double number(const QString& name) const;

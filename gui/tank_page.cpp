@@ -117,10 +117,11 @@ TankPage::TankPage(QWidget* parent) : QWidget(parent) {
   layout->addLayout(plots, 1);
 
   connect(browse_, &QPushButton::clicked, this, &TankPage::browse);
-  // A result shown is shown again in the new units (the analysis takes milliseconds).
+  // The result shown is shown again in the new units (not analysed again: the form may have
+  // been edited since).
   connect(&DisplayUnits::instance(), &DisplayUnits::changed, this, [this] {
-    if (!peakRise_->text().isEmpty())
-      analyseFile(csvPath_->text());
+    if (shown_)
+      showResult(*shown_);
   });
   connect(analyse_, &QPushButton::clicked, this, [this] { analyseFile(csvPath_->text()); });
   connect(csvPath_, &QLineEdit::returnPressed, this, [this] { analyseFile(csvPath_->text()); });
@@ -136,6 +137,7 @@ void TankPage::browse() {
 }
 
 void TankPage::clearResult() {
+  shown_.reset();
   for (QLabel* label : {peakRise_, energy_, mass_, temperature_, equivalentPressure_}) {
     label->clear();
   }
@@ -192,6 +194,11 @@ void TankPage::analyseFile(const QString& path) {
     return;
   }
 
+  shown_ = r;
+  showResult(r);
+}
+
+void TankPage::showResult(const model::TankTestResult& r) {
   const DisplayUnits& units = DisplayUnits::instance();
   peakRise_->setText(units.text(Quantity::Pressure, r.peakRiseGaugePa, 2));
   energy_->setText(QString("%1 kJ").arg(r.inflatorEnergyJ / 1e3, 0, 'f', 2));

@@ -1,6 +1,10 @@
 #pragma once
 
+#include <optional>
+
 #include <QWidget>
+
+#include "model/tank_test.h"
 
 class QLabel;
 class QLineEdit;
@@ -28,6 +32,8 @@ class TankPage : public QWidget {
   void browse();
   void clearResult();
   void showError(const QString& text);
+  /// The result's values and curves, in the display units.
+  void showResult(const model::TankTestResult& result);
 
   QLineEdit* csvPath_ = nullptr;
   QPushButton* browse_ = nullptr;
@@ -45,6 +51,7 @@ class TankPage : public QWidget {
   Plot* energyPlot_ = nullptr;
   Plot* massFlowPlot_ = nullptr;
   Plot* temperaturePlot_ = nullptr;
+  std::optional<model::TankTestResult> shown_;  ///< the last analysis, none after an error
 };
 
 }  // namespace ats::gui

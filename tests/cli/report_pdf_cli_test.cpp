@@ -2,7 +2,6 @@
 // (poppler-utils, scripts/setup) and checked against the stored run; the format chosen by --out's
 // extension or --format, a contradiction or an unknown extension refused as bad input, a
 // destination that cannot be written an error that says what to do, and HTML still the default.
-#include <cctype>
 
 #include "analysis/shot_analysis.h"
 #include "db/database.h"
@@ -11,6 +10,7 @@
 #include "rig/shot_products.h"
 #include "rig/shot_setup.h"
 #include "tests/cli/cli_fixture.h"
+#include "tests/support/pdf_text.h"
 
 namespace ats::test {
 namespace {
@@ -28,38 +28,7 @@ class ReportPdfCli : public Cli {
     db::Database database = db::Database::open(db(), db::OpenMode::ReadOnly);
     return db::RunStore(database).load(id);
   }
-
-  /// The PDF's text as pdftotext extracts it, every run of white space made one space (a table
-  /// cell that wraps reads as the words it holds).
-  std::string pdfText(const fs::path& pdf) const {
-    const fs::path text = dir_ / "report.txt";
-    const std::string command =
-        "pdftotext -enc UTF-8 " + quote(pdf.string()) + " " + quote(text.string()) + " 2>&1";
-    EXPECT_EQ(std::system(command.c_str()), 0)
-        << "pdftotext failed or is missing: install poppler-utils (scripts/setup)";
-    std::string words;
-    for (const char c : readFile(text)) {
-      const bool space = std::isspace(static_cast<unsigned char>(c)) != 0;
-      if (!space)
-        words += c;
-      else if (!words.empty() && words.back() != ' ')
-        words += ' ';
-    }
-    return words;
-  }
 };
-
-/// The file is one whole PDF: the header first and the end-of-file marker last.
-::testing::AssertionResult isWholePdf(const std::string& bytes) {
-  if (bytes.rfind("%PDF-", 0) != 0)
-    return ::testing::AssertionFailure() << "does not start with %PDF-: " << bytes.substr(0, 16);
-  std::string tail = bytes;
-  while (!tail.empty() && (tail.back() == '\n' || tail.back() == '\r'))
-    tail.pop_back();
-  if (tail.size() < 5 || tail.compare(tail.size() - 5, 5, "%%EOF") != 0)
-    return ::testing::AssertionFailure() << "does not end with %%EOF";
-  return ::testing::AssertionSuccess();
-}
 
 TEST_F(ReportPdfCli, ThePdfCarriesTheStoredRun) {
   fireShot();
@@ -71,7 +40,7 @@ TEST_F(ReportPdfCli, ThePdfCarriesTheStoredRun) {
   ASSERT_TRUE(isWholePdf(readFile(out)));
 
   const db::RunRecord run = storedRun(1);
-  const std::string text = pdfText(out);
+  const std::string text = pdfText(out.string());
   EXPECT_NE(text.find("run " + std::to_string(run.id)), std::string::npos) << text;
   EXPECT_NE(text.find(std::string("status ") + db::toString(run.status)), std::string::npos)
       << text;

@@ -4,6 +4,7 @@
 
 #include <QLabel>
 #include <QLineEdit>
+#include <QPushButton>
 #include <QSignalSpy>
 
 #include "gui/plot.h"
@@ -13,8 +14,10 @@
 #include "model/units.h"
 #include "rig/shot_products.h"
 #include "rig/shot_setup.h"
+#include "tests/db/sample_run.h"
 #include "tests/gui/gui_fixture.h"
 #include "tests/support/cases.h"
+#include "tests/support/pdf_text.h"
 #include "tests/support/simulated_run.h"
 
 namespace ats::gui {
@@ -104,18 +107,39 @@ TEST_F(SetupFormUnits, SwitchingToSiRewritesTheTypedValuesAndKeepsTheSetup) {
   units_.to(UnitSystem::SI);
   EXPECT_NEAR(standoff->text().toDouble(), setup_.standoffM * 1000, 1e-3);
   EXPECT_NEAR(pressure->text().toDouble(), setup_.reservoirPressureGaugePa / 1000, 1e-3);
+  // Shown with six significant digits (310.264 kPa for 45 psig), kept exact.
   const rig::ShotSetup after = form.setup();
-  EXPECT_NEAR(after.standoffM, before.standoffM, 1e-9);
-  // Rewritten with six significant digits: 310.264 kPa for 45 psig, 0.08 Pa off.
-  EXPECT_NEAR(after.reservoirPressureGaugePa, before.reservoirPressureGaugePa, 0.5);
-  EXPECT_NEAR(after.orificeDiameterM, before.orificeDiameterM, 1e-9);
+  EXPECT_EQ(after.standoffM, before.standoffM);
+  EXPECT_EQ(after.reservoirPressureGaugePa, before.reservoirPressureGaugePa);
+  EXPECT_EQ(after.orificeDiameterM, before.orificeDiameterM);
   EXPECT_TRUE(form.valid()) << (form.problems().empty() ? std::string()
-                                                       : form.problems().front().message);
+                                                        : form.problems().front().message);
 
   // What is typed now is millimetres: 50 mm is 50 mm, and the other system shows inches.
   standoff->setText("50");
   EXPECT_NEAR(form.setup().standoffM, 0.050, 1e-12);
   EXPECT_EQ(form.findChild<QLabel*>("standoffSi")->text(), "= 1.969 in");
+}
+
+TEST_F(SetupFormUnits, ASetupAtTheRigLimitStaysAtItAcrossUnitSwitches) {
+  const double limitPa = rig_.limits.maxReservoirPressureGaugePa;  // 100 psig
+  setup_.reservoirPressureGaugePa = limitPa;
+  SetupForm form(rig_, setup_);
+  ASSERT_TRUE(form.valid());
+  for (const UnitSystem system : {UnitSystem::SI, UnitSystem::Lab, UnitSystem::SI}) {
+    units_.to(system);
+    EXPECT_EQ(form.setup().reservoirPressureGaugePa, limitPa);
+    EXPECT_TRUE(form.valid()) << (form.problems().empty() ? std::string()
+                                                          : form.problems().front().message);
+  }
+  // The limit shown is one the rig accepts: 689.4757 kPag is shown as ≤ 689.4, not 689.5.
+  auto* pressure = form.findChild<QLineEdit*>("pressure");
+  ASSERT_NE(pressure, nullptr);
+  EXPECT_TRUE(pressure->toolTip().contains("689.4 kPag")) << pressure->toolTip().toStdString();
+  // Typed anew, the text is read as typed.
+  pressure->setText("689.4");
+  EXPECT_NEAR(form.setup().reservoirPressureGaugePa, 689400, 1e-6);
+  EXPECT_TRUE(form.valid());
 }
 
 TEST_F(SetupFormUnits, ARefusedValueStaysRefusedInTheOtherUnits) {
@@ -159,6 +183,33 @@ TEST(ResultViewUnits, TheResultIsRedrawnInTheNewUnits) {
   for (std::size_t i = 0; i < siAcceleration.size(); i += 97)
     EXPECT_NEAR(siAcceleration[i].y(), labAcceleration[i].y() * units::kStandardGravity, 1e-9);
   EXPECT_EQ(view.velocityPlot()->axisTitle(QwtPlot::yLeft).text(), "velocity (m/s)");
+}
+
+TEST(ResultViewReport, TheShownRunsReportIsSavedAsPdf) {
+  test::guiApplication();
+  const db::RunRecord run = test::simulatedRun(4);
+  ShotResult result;
+  result.record = run;
+  result.products =
+      rig::computeProducts(run, model::loadCase(test::configPath("bag_a_ats.case.json")));
+  ResultView view;
+  auto* save = view.findChild<QPushButton*>("reportPdf");
+  ASSERT_NE(save, nullptr);
+  EXPECT_FALSE(save->isEnabled());  // nothing shown yet
+  view.showResult(result);
+  ASSERT_TRUE(save->isEnabled());
+  const db::test::ScratchDir dir;
+  const std::string pdf = dir.path("shot.pdf");
+  view.askReportPath = [&](const QString&) { return QString::fromStdString(pdf); };
+  save->click();
+  const std::string text = test::pdfText(pdf);
+  EXPECT_NE(text.find("ATS shot report"), std::string::npos) << text.substr(0, 200);
+  // The measured peak the report states is the one shown in the metrics.
+  EXPECT_NE(text.find(QString::number(units::mPerSToFtPerS(
+                                          result.products.analysis->metrics.peakTargetVelocityMS),
+                                      'f', 2)
+                          .toStdString()),
+            std::string::npos);
 }
 
 }  // namespace

@@ -5,10 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cctype>
-#include <cstdio>
 #include <filesystem>
-#include <memory>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -20,55 +17,16 @@
 #include "tests/db/sample_run.h"
 #include "tests/gui/gui_fixture.h"
 #include "tests/support/cases.h"
+#include "tests/support/pdf_text.h"
 #include "tests/support/simulated_run.h"
 
 namespace ats::gui {
 namespace {
 
 namespace fs = std::filesystem;
-
-/// What a shell command prints on stdout (a failure if it does not exit 0).
-std::string commandOutput(const std::string& command) {
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(::popen(command.c_str(), "r"), ::pclose);
-  std::string out;
-  if (!pipe) {
-    ADD_FAILURE() << "cannot run " << command;
-    return out;
-  }
-  char buffer[4096];
-  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe.get())) > 0;)
-    out.append(buffer, n);
-  EXPECT_EQ(::pclose(pipe.release()), 0)
-      << command << " failed: is poppler-utils installed (scripts/setup)?";
-  return out;
-}
-
-/// `text` with every run of white space made one space (a wrapped line reads as its words).
-std::string words(const std::string& text) {
-  std::string out;
-  for (const char c : text) {
-    if (!std::isspace(static_cast<unsigned char>(c)))
-      out += c;
-    else if (!out.empty() && out.back() != ' ')
-      out += ' ';
-  }
-  return out;
-}
-
-/// The text of a PDF, as words().
-std::string pdfText(const std::string& path) {
-  return words(commandOutput("pdftotext -enc UTF-8 '" + path + "' -"));
-}
-
-/// One line of pdfinfo's answer, e.g. "Pages:" → "4".
-std::string pdfInfo(const std::string& path, const std::string& key) {
-  const std::string info = "\n" + commandOutput("pdfinfo '" + path + "'");
-  const auto at = info.find("\n" + key);
-  if (at == std::string::npos)
-    return {};
-  const auto begin = info.find_first_not_of(' ', at + 1 + key.size());
-  return info.substr(begin, info.find('\n', begin) - begin);
-}
+using test::pdfInfo;
+using test::pdfText;
+using test::words;
 
 /// Paints the report into an A4 PDF at `path`; the page count the painter reports.
 int paintPdf(const db::RunRecord& run, const rig::ShotProducts& products, const std::string& path) {

@@ -34,6 +34,7 @@
 #include "tests/gui/gui_fixture.h"
 #include "tests/support/cases.h"
 #include "tests/support/log_guard.h"
+#include "tests/support/pdf_text.h"
 #include "tests/support/simulated_run.h"
 #include "tests/support/tolerance.h"
 
@@ -380,6 +381,45 @@ TEST_F(RunsBrowserTest, InSiUnitsTheTableTheFilterAndTheOverlayFollow) {
   EXPECT_TRUE(curveIs(velocity->curvePoints(siName), shot.timeS, shot.velocityMS, 1.0));
   EXPECT_TRUE(curveIs(pressure->curvePoints(siName), shot.timeS, shot.p2Pa, 1000.0));
   EXPECT_EQ(velocity->axisTitle(QwtPlot::yLeft).text(), "velocity (m/s)");
+}
+
+TEST_F(RunsBrowserTest, ATypedStandoffFilterKeepsItsExactValueAcrossAUnitSwitch) {
+  struct BackToLab {
+    ~BackToLab() { DisplayUnits::instance().setSystem(UnitSystem::Lab); }
+  } backToLab;
+  const std::int64_t at = store(shotAt(1, 1.125, 1));
+  store(shotAt(2, 1.0, 2));
+  const auto browser = this->browser();
+  const RunsModel& model = *browser->model();
+  QTest::keyClicks(child<QLineEdit>(*browser, "filterStandoffMin"), "1.125");
+  ASSERT_TRUE(test::waitUntil([&] { return model.rowCount() == 1; }));
+  // 1.125 in is 28.575 mm, shown as 28.57: the filter still means 1.125 in, both ways.
+  for (const UnitSystem system : {UnitSystem::SI, UnitSystem::Lab}) {
+    DisplayUnits::instance().setSystem(system);
+    browser->applyFilter();
+    EXPECT_EQ(rowIds(model), (std::vector<std::int64_t>{at}));
+  }
+}
+
+TEST_F(RunsBrowserTest, TheOpenedRunsReportIsSavedAsPdf) {
+  const std::int64_t id = store(shotAt(1, 4.0, 1), true);
+  const auto browser = this->browser();
+  browser->openRun(id);
+  const std::string pdf = dir_.path("report.pdf");
+  QString suggested;
+  browser->askExportPath = [&](const QString& s) {
+    suggested = s;
+    return QString::fromStdString(pdf);
+  };
+  click(*browser, "reportPdf");
+  EXPECT_TRUE(suggested.endsWith(QString("run-%1-report.pdf").arg(id))) << suggested.toStdString();
+  ASSERT_TRUE(fs::exists(pdf)) << browser->message().toStdString();
+  std::ifstream in(pdf, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_TRUE(test::isWholePdf(bytes));
+  EXPECT_NE(test::pdfText(pdf).find("ATS shot report: run " + std::to_string(id)),
+            std::string::npos);
+  EXPECT_TRUE(browser->message().contains("report.pdf")) << browser->message().toStdString();
 }
 
 TEST_F(RunsBrowserTest, OpeningARunShowsItsDetailsAndDrawsIt) {

@@ -2,12 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include <QLabel>
 #include <QLineEdit>
 #include <QPushButton>
 
+#include "gui/display_units.h"
 #include "gui/plot.h"
 #include "model/gas.h"
 #include "model/tank_test.h"
@@ -18,6 +20,8 @@
 
 namespace ats::gui {
 namespace {
+
+namespace fs = std::filesystem;
 
 class TankPageTest : public ::testing::Test {
  protected:
@@ -151,6 +155,27 @@ TEST_F(TankPageTest, AnalyseButtonUsesThePathInTheForm) {
       QString::fromStdString(test::configPath("tank/bag_a_synthetic.tank.csv")));
   page_.findChild<QPushButton*>("analyse")->click();
   EXPECT_NEAR(label("equivalentPressure")->text().section(' ', 0, 0).toDouble(), 49.7, 0.1);
+}
+
+TEST_F(TankPageTest, AUnitSwitchRedrawsTheResultShownWithoutReadingAgain) {
+  struct BackToLab {
+    ~BackToLab() { DisplayUnits::instance().setSystem(UnitSystem::Lab); }
+  } backToLab;
+  const std::string csv = dir_.path("tank.csv");
+  fs::copy_file(test::configPath("tank/bag_a_synthetic.tank.csv"), csv);
+  page_.analyseFile(QString::fromStdString(csv));
+  const std::vector<QPointF> lab = plot("risePlot")->curvePoints("tank rise");
+  ASSERT_FALSE(lab.empty());
+  // The file goes and the form changes; the result shown is still that of the analysis.
+  fs::remove(csv);
+  edit("tankVolume")->setText("99");
+  DisplayUnits::instance().setSystem(UnitSystem::SI);
+  EXPECT_TRUE(label("message")->text().isEmpty()) << label("message")->text().toStdString();
+  const std::vector<QPointF> si = plot("risePlot")->curvePoints("tank rise");
+  ASSERT_EQ(si.size(), lab.size());
+  for (std::size_t i = 0; i < si.size(); i += 50)
+    EXPECT_NEAR(si[i].y(), lab[i].y() * units::kPascalPerPsi / 1000, 1e-9);
+  EXPECT_TRUE(label("equivalentPressure")->text().contains("kPag"));
 }
 
 }  // namespace
