@@ -123,26 +123,6 @@ QTableWidgetItem* cell(const QString& text, double value) {
   return item;
 }
 
-/// `what (unit)` in the display units.
-QString titled(const QString& what, Quantity quantity) {
-  return what + " (" + DisplayUnits::instance().unit(quantity) + ")";
-}
-
-std::vector<double> shown(Quantity quantity, const std::vector<double>& si) {
-  std::vector<double> values;
-  values.reserve(si.size());
-  for (const double v : si)
-    values.push_back(DisplayUnits::instance().fromSi(quantity, v));
-  return values;
-}
-
-/// Sets an axis title, keeping the font Plot gave it.
-void retitle(QwtPlot* plot, int axis, const QString& text) {
-  QwtText title = plot->axisTitle(axis);
-  title.setText(text);
-  plot->setAxisTitle(axis, title);
-}
-
 /// "3, 4, 5" (or "3 4 5") as run ids; throws InputError naming the entry that is not one.
 std::vector<std::int64_t> parseRunIds(const QString& text) {
   std::vector<std::int64_t> ids;
@@ -210,7 +190,8 @@ void setKey(ordered_json& document, const std::string& assignment) {
 
 /// What a fit starts from, taken on the GUI thread.
 struct FitRequest {
-  json document;  ///< the case in the editor
+  QString caseText;  ///< the editor's text
+  json document;     ///< caseText parsed
   std::string baseDirectory;
   std::string databasePath;
   std::vector<std::int64_t> runs;
@@ -227,11 +208,14 @@ struct FitShot {
 /// The runs of `request`, analysed. Names the run that is missing or shows no T0. A T0 only
 /// assumed from the fire scan (P2 never rose: a misfire or a dead P2 channel) is refused too:
 /// the fit compares P2 from T0, and fits each rupture time to within a scan of it.
-std::vector<FitShot> loadShots(const FitRequest& request) {
+/// Throws FitCancelled once `cancel` is set (checked before each run).
+std::vector<FitShot> loadShots(const FitRequest& request, const std::atomic<bool>& cancel) {
   db::Database database = db::Database::open(request.databasePath, db::OpenMode::ReadOnly);
   db::RunStore store(database);
   std::vector<FitShot> shots;
   for (const std::int64_t id : request.runs) {
+    if (cancel)
+      throw FitCancelled{};
     const db::RunRecord run = store.load(id);  // "run 9 does not exist" with the database
     const std::string name = "run " + std::to_string(id);
     const std::string leave =
@@ -256,6 +240,7 @@ std::vector<FitShot> loadShots(const FitRequest& request) {
 /// A finished fit: the library's result and, per run, the measured velocity and the model's
 /// curves with the start case and with the fitted one. SI throughout; shown in display units.
 struct ModelBench::FitOutcome {
+  QString caseText;  ///< the case text the fit started from: fitApply writes only into it
   std::vector<std::int64_t> runs;
   a::FitResult result;
   std::vector<std::string> overrides;  ///< the fitted values as KEY=VALUE, for fitApply
@@ -264,12 +249,14 @@ struct ModelBench::FitOutcome {
   double wallTimeS = 0;
 
   /// Runs the fit of `request`; `line` gets each iteration's progress line. Throws FitCancelled
-  /// once `cancel` is set (checked after each line and between the model runs of the curves).
+  /// once `cancel` is set (checked between the runs loaded, after each line and between the
+  /// model runs of the curves).
   void compute(const FitRequest& request, const std::atomic<bool>& cancel,
                const std::function<void(const std::string&)>& line) {
     const auto started = std::chrono::steady_clock::now();
+    caseText = request.caseText;
     const m::Case start = m::parseCase(request.document, request.baseDirectory);
-    const std::vector<FitShot> shots = loadShots(request);
+    const std::vector<FitShot> shots = loadShots(request, cancel);
     std::vector<m::Case> deployments;
     std::vector<a::ShotAnalysis> analyses;
     for (const FitShot& shot : shots) {
@@ -554,6 +541,9 @@ void ModelBench::loadCase() {
     return;
   }
   baseDirectory_ = std::filesystem::path(path.toStdString()).parent_path().string();
+  fitOutcome_.reset();  // another case: the last fit's values are not for it
+  fitAppliedText_.clear();
+  showFit();
   caseText_->setPlainText(QString::fromUtf8(file.readAll()));  // validates it
 }
 
@@ -595,9 +585,9 @@ void ModelBench::runCase() {
 
 void ModelBench::showRun() {
   const DisplayUnits& units = DisplayUnits::instance();
-  retitle(curvesPlot_, QwtPlot::yLeft,
-          tr("P gauge (%1), v (%2)")
-              .arg(units.unit(Quantity::GaugePressure), units.unit(Quantity::Velocity)));
+  curvesPlot_->setAxisLabel(QwtPlot::yLeft, tr("P gauge (%1), v (%2)")
+                                                .arg(units.unit(Quantity::GaugePressure),
+                                                     units.unit(Quantity::Velocity)));
   if (!lastRun_)
     return;
   const m::Case& c = lastRun_->deployment;
@@ -611,9 +601,10 @@ void ModelBench::showRun() {
   }
   curvesPlot_->clearCurves();
   if (c.source == m::Source::Reservoir)
-    curvesPlot_->setCurve(titled(tr("P_R"), Quantity::GaugePressure), t, reservoir, modelPen(2));
-  curvesPlot_->setCurve(titled(tr("P_bag"), Quantity::GaugePressure), t, bag, modelPen(0));
-  curvesPlot_->setCurve(titled(tr("target velocity"), Quantity::Velocity), t, velocity,
+    curvesPlot_->setCurve(units.titled(tr("P_R"), Quantity::GaugePressure), t, reservoir,
+                          modelPen(2));
+  curvesPlot_->setCurve(units.titled(tr("P_bag"), Quantity::GaugePressure), t, bag, modelPen(0));
+  curvesPlot_->setCurve(units.titled(tr("target velocity"), Quantity::Velocity), t, velocity,
                         modelPen(1));
 
   const m::Summary& s = lastRun_->result.summary;
@@ -623,11 +614,11 @@ void ModelBench::showRun() {
   energyPlot_->replot();
 
   const QList<QPair<QString, QString>> rows = {
-      {titled(tr("peak target velocity"), Quantity::Velocity),
+      {units.titled(tr("peak target velocity"), Quantity::Velocity),
        QString::number(units.fromSi(Quantity::Velocity, s.peakTargetVelocityMS), 'f', 3)},
       {tr("time of peak velocity (ms)"),
        QString::number(s.timeOfPeakTargetVelocityS * 1e3, 'f', 2)},
-      {titled(tr("peak bag pressure"), Quantity::GaugePressure),
+      {units.titled(tr("peak bag pressure"), Quantity::GaugePressure),
        QString::number(units.fromSi(Quantity::GaugePressure, s.peakBagPressureGaugePa), 'f', 2)},
       {tr("time of peak pressure (ms)"), QString::number(s.timeOfPeakBagPressureS * 1e3, 'f', 2)},
       {tr("energy closure error"), QString::number(s.maxClosureRelativeError, 'g', 2)},
@@ -711,21 +702,23 @@ void ModelBench::onSweepPoint(double value, double peakVelocityMS, double peakBa
 
 /// The swept value stays in SI, with the unit its key names (the case file is SI).
 void ModelBench::showSweep() {
+  const DisplayUnits& units = DisplayUnits::instance();
   const QString x =
       sweepKeyName_.empty() ? tr("swept value (SI)") : QString::fromStdString(sweepKeyName_);
-  const QString velocity = titled(tr("peak target velocity"), Quantity::Velocity);
-  const QString pressure = titled(tr("peak bag pressure P2"), Quantity::GaugePressure);
-  retitle(sweepPlot_, QwtPlot::xBottom, x);
-  retitle(sweepPlot_, QwtPlot::yLeft, velocity);
-  retitle(sweepPressurePlot_, QwtPlot::xBottom, x);
-  retitle(sweepPressurePlot_, QwtPlot::yLeft, pressure);
+  const QString velocity = units.titled(tr("peak target velocity"), Quantity::Velocity);
+  const QString pressure = units.titled(tr("peak bag pressure P2"), Quantity::GaugePressure);
+  sweepPlot_->setAxisLabel(QwtPlot::xBottom, x);
+  sweepPlot_->setAxisLabel(QwtPlot::yLeft, velocity);
+  sweepPressurePlot_->setAxisLabel(QwtPlot::xBottom, x);
+  sweepPressurePlot_->setAxisLabel(QwtPlot::yLeft, pressure);
   sweepPlot_->clearCurves();
   sweepPressurePlot_->clearCurves();
   if (sweepX_.empty())
     return;
-  sweepPlot_->setCurve(velocity, sweepX_, shown(Quantity::Velocity, sweepVelocityMS_), modelPen(0));
-  sweepPressurePlot_->setCurve(pressure, sweepX_,
-                               shown(Quantity::GaugePressure, sweepBagPressurePa_), modelPen(1));
+  sweepPlot_->setCurve(velocity, sweepX_, units.fromSi(Quantity::Velocity, sweepVelocityMS_),
+                       modelPen(0));
+  sweepPressurePlot_->setCurve(
+      pressure, sweepX_, units.fromSi(Quantity::GaugePressure, sweepBagPressurePa_), modelPen(1));
 }
 
 void ModelBench::onSweepDone(const QString& error) {
@@ -746,7 +739,8 @@ void ModelBench::startFit() {
     return;
   FitRequest request;
   try {
-    request.document = parseDocument(caseText_->toPlainText());
+    request.caseText = caseText_->toPlainText();
+    request.document = parseDocument(request.caseText);
     request.runs = parseRunIds(fitRuns_->text());
   } catch (const std::exception& e) {
     showFitMessage(describe(e), true);
@@ -818,6 +812,7 @@ void ModelBench::onFitDone(const std::shared_ptr<const FitOutcome>& outcome, con
     showFitMessage(tr("fit failed: %1").arg(error), true);
   } else {
     fitOutcome_ = outcome;
+    fitAppliedText_.clear();
     showFit();
     const a::FitResult& r = outcome->result;
     showFitMessage(tr("fit done in %1 s: cost %2 → %3, %4")
@@ -836,13 +831,15 @@ void ModelBench::onFitDone(const std::shared_ptr<const FitOutcome>& outcome, con
 /// The plot: each run's measured velocity (solid), the model with the start case (dashed) and
 /// with the fitted case (solid, thick), in display units against ms from T0.
 void ModelBench::showFit() {
-  retitle(fitPlot_, QwtPlot::yLeft, titled(tr("target velocity"), Quantity::Velocity));
+  const DisplayUnits& units = DisplayUnits::instance();
+  fitTable_->setRowCount(0);
+  fitPlot_->clearCurves();
+  fitPlot_->setAxisLabel(QwtPlot::yLeft, units.titled(tr("target velocity"), Quantity::Velocity));
   if (!fitOutcome_)
     return;
   const FitOutcome& f = *fitOutcome_;
   const a::FitResult& r = f.result;
 
-  fitTable_->setRowCount(0);
   auto addRow = [this](const QString& what, QTableWidgetItem* before, QTableWidgetItem* after) {
     const int row = fitTable_->rowCount();
     fitTable_->insertRow(row);
@@ -886,7 +883,6 @@ void ModelBench::showFit() {
                   .arg(r.modelRuns)));
   fitTable_->resizeColumnsToContents();
 
-  fitPlot_->clearCurves();
   auto ms = [](const std::vector<double>& seconds) {
     std::vector<double> out;
     out.reserve(seconds.size());
@@ -898,26 +894,37 @@ void ModelBench::showFit() {
     const int index = static_cast<int>(s);
     const QString run = tr("run %1").arg(f.runs[s]);
     fitPlot_->setCurve(run + tr(" measured"), ms(f.measuredTimeS[s]),
-                       shown(Quantity::Velocity, f.measuredVelocityMS[s]), measuredPen(index));
+                       units.fromSi(Quantity::Velocity, f.measuredVelocityMS[s]),
+                       measuredPen(index));
     fitPlot_->setCurve(run + tr(" model before"), ms(f.before[s].timeS),
-                       shown(Quantity::Velocity, f.before[s].velocityMS), modelPen(index));
+                       units.fromSi(Quantity::Velocity, f.before[s].velocityMS), modelPen(index));
     QPen afterPen = modelPen(index);
     afterPen.setStyle(Qt::SolidLine);
     afterPen.setWidthF(3.0);
     fitPlot_->setCurve(run + tr(" model after"), ms(f.after[s].timeS),
-                       shown(Quantity::Velocity, f.after[s].velocityMS), afterPen);
+                       units.fromSi(Quantity::Velocity, f.after[s].velocityMS), afterPen);
   }
 }
 
 /// The fitted values written into the case text (Run and Sweep then use them). A bag given as
-/// a file is copied into the case first: the bag file itself is left as it is.
+/// a file is copied into the case first: the bag file itself is left as it is. Refused when the
+/// text is no longer the one the fit started from; a no-op on the text it wrote itself.
 void ModelBench::applyFit() {
   if (!fitOutcome_)
     return;
+  const QString current = caseText_->toPlainText();
+  if (!fitAppliedText_.isEmpty() && current == fitAppliedText_) {
+    showFitMessage(tr("the fitted values are already in the case"), false);
+    return;
+  }
+  if (current != fitOutcome_->caseText) {
+    showFitMessage(tr("the case changed since the fit: fit again"), true);
+    return;
+  }
   ordered_json document;
   std::string bagFile;
   try {
-    document = parseDocument<ordered_json>(caseText_->toPlainText());
+    document = parseDocument<ordered_json>(current);
     bagFile = inlineBagFile(document, baseDirectory_);
     for (const std::string& assignment : fitOutcome_->overrides)
       setKey(document, assignment);
@@ -927,6 +934,7 @@ void ModelBench::applyFit() {
     return;
   }
   caseText_->setPlainText(QString::fromStdString(document.dump(2)));
+  fitAppliedText_ = caseText_->toPlainText();
   QString text = tr("fitted values written into the case: Run and Sweep use them");
   if (!bagFile.empty())
     text += tr(" (the bag parameters of %1 are now in the case; that file is unchanged)")

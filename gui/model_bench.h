@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <QFuture>
+#include <QString>
 #include <QWidget>
 
 #include "model/simulation.h"
@@ -37,7 +38,7 @@ class Plot;
 /// and Cancel, the peak velocity and the peak bag pressure P2 plotted against it; and model
 /// parameters fitted to stored runs (analysis::fitShots) from the case in the editor, with the
 /// ratings before and after, the measured and model velocities overlaid, and the fitted values
-/// written back into the case on request.
+/// written back into the case on request (only into the case text the fit started from).
 ///
 /// Object names: `casePath`, `load`, `caseText` (QPlainTextEdit), `run`, `message`, `sweepKey`,
 /// `sweepFrom`, `sweepTo`, `sweepPoints`, `sweep`, `cancel`, `progress` (QProgressBar), plots
@@ -135,8 +136,10 @@ class ModelBench : public QWidget {
   QFuture<void> worker_;
 
   bool fitting_ = false;
-  std::shared_ptr<const FitOutcome>
-      fitOutcome_;  ///< the last finished fit (kept when one is cancelled)
+  /// The last finished fit (kept when one is cancelled; dropped when a case is loaded). Apply
+  /// writes it only into the case text it started from.
+  std::shared_ptr<const FitOutcome> fitOutcome_;
+  QString fitAppliedText_;  ///< the case text Apply wrote with fitOutcome_, "" before Apply
   std::atomic<bool> fitCancelRequested_{false};
   QFuture<void> fitWorker_;
 };

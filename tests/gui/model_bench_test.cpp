@@ -342,6 +342,17 @@ QStringList tableText(ModelBench& bench) {
   return cells;
 }
 
+/// Every cell's number (Qt::UserRole, invalid if none) of the fit table, row by row.
+QVariantList tableValues(ModelBench& bench) {
+  auto* table = child<QTableWidget>(bench, "fitTable");
+  QVariantList values;
+  for (int row = 0; row < table->rowCount(); ++row)
+    for (int column = 0; column < table->columnCount(); ++column)
+      values << (table->item(row, column) ? table->item(row, column)->data(Qt::UserRole)
+                                          : QVariant());
+  return values;
+}
+
 bool near(double a, double b) {
   return std::fabs(a - b) <= 1e-9 * std::max(std::fabs(a), std::fabs(b)) + 1e-12;
 }
@@ -457,10 +468,10 @@ TEST(ModelBench, ApplyWritesTheFitIntoTheCaseAndCancelKeepsThePreviousFit) {
   ModelBench bench(test::configPath("bag_a_ats.case.json"));
   fitAndWait(bench, {runs.ids[0], runs.ids[1]});
   const QStringList results = tableText(bench);
+  const QVariantList numbers = tableValues(bench);
   ASSERT_GE(fitRow(bench, "xi ("), 0);
   const double xi = fitCell(bench, "xi (", 2)->data(Qt::UserRole).toDouble();
   const double cd = fitCell(bench, "cd (", 2)->data(Qt::UserRole).toDouble();
-  const int lines = child<QPlainTextEdit>(bench, "fitProgress")->blockCount();
 
   // Apply: the case text holds the fitted values (C_D0 follows C_D: the case has one C_D).
   ASSERT_TRUE(child<QPushButton>(bench, "fitApply")->isEnabled());
@@ -478,15 +489,80 @@ TEST(ModelBench, ApplyWritesTheFitIntoTheCaseAndCancelKeepsThePreviousFit) {
   EXPECT_TRUE(child<QLabel>(bench, "fitMessage")->text().contains("bags/bag_a.bag.json"));
   EXPECT_TRUE(child<QPushButton>(bench, "sweep")->isEnabled());  // the text is a valid case
 
-  // Cancel: a fit of three parameters ends early and the table still shows the first fit.
+  // Apply again: the values are in the case already; the text stays as Apply wrote it.
+  const QString written = child<QPlainTextEdit>(bench, "caseText")->toPlainText();
+  child<QPushButton>(bench, "fitApply")->click();
+  EXPECT_EQ(child<QPlainTextEdit>(bench, "caseText")->toPlainText().toStdString(),
+            written.toStdString());
+  EXPECT_TRUE(child<QLabel>(bench, "fitMessage")->text().contains("already"));
+
+  // Cancel: a fit of three parameters ends early and the table still shows the first fit, to
+  // the last digit, with no theta row (an uncancelled fit would have added one).
   child<QCheckBox>(bench, "fitParam_theta")->setChecked(true);
   child<QPushButton>(bench, "fit")->click();
   child<QPushButton>(bench, "fitCancel")->click();
   ASSERT_TRUE(test::waitUntil([&] { return fitIdle(bench); }));
   EXPECT_TRUE(child<QLabel>(bench, "fitMessage")->text().contains("cancelled"));
   EXPECT_EQ(tableText(bench), results);
-  EXPECT_LE(child<QPlainTextEdit>(bench, "fitProgress")->blockCount(), lines);
+  EXPECT_EQ(tableValues(bench), numbers);
+  EXPECT_EQ(fitRow(bench, "theta ("), -1);
+  EXPECT_EQ(fitCell(bench, "xi (", 2)->data(Qt::UserRole).toDouble(), xi);
+  EXPECT_EQ(fitCell(bench, "cd (", 2)->data(Qt::UserRole).toDouble(), cd);
   EXPECT_TRUE(child<QPushButton>(bench, "fitApply")->isEnabled());
+}
+
+TEST(ModelBench, AFitIsAppliedOnlyToTheCaseItStartedFrom) {
+  test::guiApplication();
+  const FitRuns& runs = FitRuns::instance();
+  ModelBench bench(test::configPath("bag_a_ats.case.json"));
+  auto* text = child<QPlainTextEdit>(bench, "caseText");
+  auto* message = child<QLabel>(bench, "fitMessage");
+  fitAndWait(bench, {runs.ids[0]});
+  ASSERT_TRUE(child<QPushButton>(bench, "fitApply")->isEnabled());
+
+  // The case edited since the fit: Apply refuses and leaves the text as it is.
+  const QString fitted = text->toPlainText();
+  QString edited = fitted;
+  ASSERT_TRUE(edited.contains("\"pressure_gauge_Pa\""));
+  edited.replace("\"pressure_gauge_Pa\"", "\"pressure_gauge_Pa\" ");  // still the same case
+  text->setPlainText(edited);
+  child<QPushButton>(bench, "fitApply")->click();
+  EXPECT_EQ(text->toPlainText().toStdString(), edited.toStdString());
+  EXPECT_TRUE(message->text().contains("the case changed since the fit: fit again"))
+      << message->text().toStdString();
+  EXPECT_TRUE(message->styleSheet().contains("red"));
+
+  // Another case loaded: the fit is dropped, Apply is disabled and does nothing.
+  child<QLineEdit>(bench, "casePath")
+      ->setText(QString::fromStdString(test::configPath("proximity_04in.case.json")));
+  child<QPushButton>(bench, "load")->click();
+  const QString loaded = text->toPlainText();
+  ASSERT_NE(loaded.toStdString(), fitted.toStdString());
+  EXPECT_FALSE(child<QPushButton>(bench, "fitApply")->isEnabled());
+  EXPECT_EQ(child<QTableWidget>(bench, "fitTable")->rowCount(), 0);
+  EXPECT_TRUE(child<Plot>(bench, "fitPlot")->curveNames().isEmpty());
+  ASSERT_TRUE(QMetaObject::invokeMethod(&bench, "applyFit"));  // as if the button were pressed
+  EXPECT_EQ(text->toPlainText().toStdString(), loaded.toStdString());
+}
+
+TEST(ModelBench, ACancelWhileTheRunsAreLoadedEndsTheFitThere) {
+  test::guiApplication();
+  const FitRuns& runs = FitRuns::instance();
+  ModelBench bench(test::configPath("bag_a_ats.case.json"));
+  // Six runs to load and analyse, then one that does not exist: a cancel seen only once they
+  // are all loaded would end in "run 999 does not exist".
+  std::vector<std::int64_t> ids = runs.ids;
+  ids.insert(ids.end(), runs.ids.begin(), runs.ids.end());
+  ids.push_back(999);
+  bench.setFitRuns(runs.path(), ids);
+  child<QPushButton>(bench, "fit")->click();
+  child<QPushButton>(bench, "fitCancel")->click();
+  ASSERT_TRUE(test::waitUntil([&] { return fitIdle(bench); }));
+  const QString message = child<QLabel>(bench, "fitMessage")->text();
+  EXPECT_TRUE(message.contains("cancelled")) << message.toStdString();
+  EXPECT_FALSE(message.contains("run 999")) << message.toStdString();
+  EXPECT_TRUE(child<QPlainTextEdit>(bench, "fitProgress")->toPlainText().isEmpty());
+  EXPECT_FALSE(child<QPushButton>(bench, "fitApply")->isEnabled());
 }
 
 TEST(ModelBench, AFitToAMissingRunOrARunWithoutT0NamesIt) {
