@@ -1,5 +1,8 @@
 #include "gui/settings_page.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -219,8 +222,22 @@ struct DatabaseCheck {
   QString message;
 };
 
+/// Whether this process may write `path`, judged with its effective ids as open() would be.
+bool writable(const std::string& path) {
+  return ::faccessat(AT_FDCWD, path.c_str(), W_OK, AT_EACCESS) == 0;
+}
+
 DatabaseCheck checkExistingDatabase(const std::string& path) {
   const QString name = QString::fromStdString(path);
+  // The database runs in WAL mode (db/database.cpp): SQLite makes its -wal and -shm files beside
+  // it, so a writable file in a folder that is not would fail at the next start.
+  const std::string folder = fs::path(path).parent_path().string();
+  if (!writable(folder)) {
+    return {false, QString("%1 is in the folder %2, which cannot be written (SQLite keeps the "
+                           "database's -wal and -shm files beside it): ask for write access to "
+                           "%2, or choose another folder.")
+                       .arg(name, QString::fromStdString(folder))};
+  }
   try {
     db::Database database = db::Database::open(path, db::OpenMode::ReadOnly);
     const db::OpenReport& report = database.report();
@@ -237,7 +254,7 @@ DatabaseCheck checkExistingDatabase(const std::string& path) {
                          .arg(db::Database::kSchemaVersion)};
     }
     const auto runs = database.connection().scalarInteger("SELECT count(*) FROM runs");
-    if (!QFileInfo(name).isWritable()) {
+    if (!writable(path)) {
       return {false, QString("%1 is an ATS Control database, but it cannot be written: ask for "
                              "write access, or choose another file.")
                          .arg(name)};
@@ -1227,8 +1244,17 @@ bool SettingsPage::saveRig() {
   const bool existed = QFile::exists(rigPath_);
   const QFile::Permissions permissions = QFile::permissions(rigPath_);
   if (existed) {
-    QFile::remove(backup);
-    if (!QFile::copy(rigPath_, backup)) {
+    // The old backup is replaced only by a complete copy (std::filesystem::rename replaces its
+    // target atomically; QFile::rename would not overwrite it): if the copy fails, e.g. on a full
+    // disk, the previous backup is still there.
+    const QString staged = backup + ".tmp";
+    QFile::remove(staged);  // left by a save that was interrupted; QFile::copy does not overwrite
+    std::error_code ec;
+    const bool copied = QFile::copy(rigPath_, staged);
+    if (copied)
+      fs::rename(staged.toStdString(), backup.toStdString(), ec);
+    if (!copied || ec) {
+      QFile::remove(staged);
       out.cancelWriting();
       return fail("cannot keep the previous version as " + backup);
     }

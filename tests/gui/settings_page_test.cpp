@@ -4,9 +4,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include <QComboBox>
 #include <QLabel>
@@ -38,6 +42,15 @@ const char* const kArefNames[] = {"ground", "common", "diff", "other"};
 std::string fileText(const std::string& path) {
   std::ifstream in(path);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// The names in `folder`, sorted.
+std::vector<std::string> fileNames(const fs::path& folder) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(folder))
+    names.push_back(entry.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 /// Every value of two rig files, field by field (RigFile has no operator==).
@@ -283,6 +296,35 @@ TEST_F(SettingsPageTest, EditAndSaveRoundTrips) {
   EXPECT_EQ(files, 2);  // the rig file and its .bak
 }
 
+TEST_F(SettingsPageTest, SaveReplacesAnOlderBackupWithTheFileAsItWasJustBefore) {
+  const std::string original = fileText(rigPath());
+  std::ofstream(rigPath() + ".bak") << "an older backup\n";
+  edit("scanRate")->setText("4000");
+  ASSERT_TRUE(page().saveRig()) << label("rigMessage")->text().toStdString();
+  EXPECT_EQ(daq::loadRigFile(rigPath()).ai.scanRateHz, 4000);
+  EXPECT_EQ(fileText(rigPath() + ".bak"), original);
+  EXPECT_EQ(fileNames(dir_.dir()),
+            (std::vector<std::string>{"sim.rig.json", "sim.rig.json.bak"}));  // no .bak.tmp
+}
+
+TEST_F(SettingsPageTest, TwoSavesInARowKeepTheFormsEdits) {
+  edit("scanRate")->setText("4000");
+  ASSERT_TRUE(page().saveRig()) << label("rigMessage")->text().toStdString();
+  const std::string afterFirst = fileText(rigPath());
+  EXPECT_EQ(edit("scanRate")->text(), "4000");  // the form is not reset by saving
+  setCell("channels", 1, SettingsPage::kChRange, "2");
+  EXPECT_TRUE(page().hasUnsavedChanges());
+  ASSERT_TRUE(page().saveRig()) << label("rigMessage")->text().toStdString();
+  EXPECT_FALSE(page().hasUnsavedChanges());
+  EXPECT_EQ(edit("scanRate")->text(), "4000");
+  EXPECT_EQ(cell("channels", 1, SettingsPage::kChRange), "2");
+  const daq::RigFile saved = daq::loadRigFile(rigPath());
+  EXPECT_EQ(saved.ai.scanRateHz, 4000);  // the first save's edit is still in the second's file
+  EXPECT_EQ(saved.channels[1].spec.range, 2);
+  EXPECT_EQ(fileText(rigPath() + ".bak"), afterFirst);
+  EXPECT_EQ(fileNames(dir_.dir()), (std::vector<std::string>{"sim.rig.json", "sim.rig.json.bak"}));
+}
+
 TEST_F(SettingsPageTest, OutOfRangeChannelRangeIsShownOnItsCell) {
   // The parser takes any range index 0 to 255 (the card's count is checked at scan setup), so
   // 256 is the bad value here; 99 would pass.
@@ -472,6 +514,52 @@ TEST_F(SettingsPageTest, SavingToAReadOnlyFolderSaysWhatToDoAndKeepsTheEdits) {
   EXPECT_EQ(daq::loadRigFile(rigPath()).ai.scanRateHz, 4000);
 }
 
+/// Makes `file` writable but unreadable for this process (in a folder anyone may write), so that
+/// copying it fails while saving over it and removing files beside it still work: the effect of
+/// a copy that cannot be completed, as on a full disk. As root, who ignores modes, the effective
+/// user becomes "nobody" until destroyed.
+class UnreadableFile {
+ public:
+  explicit UnreadableFile(const fs::path& file) : file_(file) {
+    ::chmod(file_.parent_path().c_str(), 0777);
+    ::chmod(file_.c_str(), 0222);
+    if (::geteuid() == 0)
+      dropped_ = ::seteuid(65534) == 0;
+  }
+  ~UnreadableFile() {
+    if (dropped_) {
+      EXPECT_EQ(::seteuid(0), 0);
+    }
+    ::chmod(file_.c_str(), 0644);
+    ::chmod(file_.parent_path().c_str(), 0755);
+  }
+
+ private:
+  fs::path file_;
+  bool dropped_ = false;
+};
+
+TEST_F(SettingsPageTest, ABackupThatCannotBeCopiedKeepsThePreviousBackupAndTheFile) {
+  const std::string original = fileText(rigPath());
+  std::ofstream(rigPath() + ".bak") << "the previous backup\n";
+  page();
+  edit("scanRate")->setText("4000");
+  bool saved = true;
+  {
+    const UnreadableFile unreadable(rigPath());
+    saved = page().saveRig();
+  }
+  EXPECT_FALSE(saved);
+  const QString message = label("rigMessage")->text();
+  EXPECT_TRUE(message.startsWith("Not saved: cannot keep the previous version"))
+      << message.toStdString();
+  EXPECT_EQ(fileText(rigPath() + ".bak"), "the previous backup\n");
+  EXPECT_EQ(fileText(rigPath()), original);  // not committed without its backup
+  EXPECT_EQ(fileNames(dir_.dir()), (std::vector<std::string>{"sim.rig.json", "sim.rig.json.bak"}));
+  EXPECT_EQ(edit("scanRate")->text(), "4000");
+  EXPECT_TRUE(page().hasUnsavedChanges());
+}
+
 TEST_F(SettingsPageTest, RevertReloadsTheFile) {
   edit("rigName")->setText("renamed");
   ASSERT_TRUE(page().hasUnsavedChanges());
@@ -524,6 +612,40 @@ TEST_F(SettingsPageTest, CorruptOrForeignDatabaseIsRefusedAndTheCurrentOneKept) 
   EXPECT_FALSE(fs::exists(dir_.path("no_such_folder")));  // not made behind the user's back
   EXPECT_EQ(db::Connection(foreign, true).scalarInteger("SELECT count(*) FROM sqlite_master"),
             1);  // the foreign file untouched: no ATS tables added
+}
+
+TEST_F(SettingsPageTest, WritableDatabaseInAReadOnlyFolderIsRefused) {
+  // SQLite keeps a WAL database's -wal and -shm files beside it: a writable file is not enough.
+  const fs::path folder = dir_.dir() / "read_only";
+  fs::create_directory(folder);
+  const std::string path = (folder / "runs.sqlite").string();
+  db::Database::open(path, db::OpenMode::ReadWrite);
+  fs::permissions(path, fs::perms::owner_all | fs::perms::group_all | fs::perms::others_read |
+                            fs::perms::others_write);  // writable by "nobody" too, below
+  const QString current = edit("databasePath")->text();
+  QSignalSpy chosen(&page(), &SettingsPage::databaseChosen);
+  page().askDatabasePath = [&] { return QString::fromStdString(path); };
+  // With the -wal and -shm files there (another ATS Control has it open) SQLite can read the
+  // file; without them it cannot. Either way the folder is what to fix.
+  for (const bool walFilesPresent : {true, false}) {
+    SCOPED_TRACE(walFilesPresent ? "-wal and -shm present" : "no -wal or -shm");
+    std::optional<db::Database> other;
+    if (walFilesPresent) {
+      other.emplace(db::Database::open(path, db::OpenMode::ReadWrite));
+      ASSERT_TRUE(fs::exists(path + "-shm"));
+    }
+    {
+      const ReadOnlyFolder readOnly(folder);
+      find<QPushButton>("chooseDatabase")->click();
+    }
+    const QString message = label("databaseMessage")->text();
+    EXPECT_TRUE(message.contains("ask for write access to " + QString::fromStdString(folder)))
+        << message.toStdString();
+    EXPECT_TRUE(message.contains("choose another folder")) << message.toStdString();
+    EXPECT_TRUE(message.contains("stays " + current)) << message.toStdString();
+    EXPECT_EQ(edit("databasePath")->text().toStdString(), current.toStdString());
+    EXPECT_EQ(chosen.count(), 0);
+  }
 }
 
 TEST_F(SettingsPageTest, FreshPathBecomesAnATSDatabaseAndIsEmitted) {
