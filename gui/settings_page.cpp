@@ -42,6 +42,31 @@ using Json = nlohmann::ordered_json;
 namespace fs = std::filesystem;
 
 const char* kErrorStyle = "color: #c62828;";
+
+/// A red message line, hidden until there is something to say.
+QLabel* errorLabel(const QString& name, QWidget* parent) {
+  auto* error = new QLabel(parent);
+  error->setObjectName(name);
+  error->setWordWrap(true);
+  error->setStyleSheet(kErrorStyle);
+  error->hide();
+  return error;
+}
+
+/// The table of one rig-file list (channels, sensors), one row per entry; each heading's tooltip
+/// says what the column holds and its key.
+QTableWidget* listTable(const QString& name, const QStringList& headings, const QStringList& tips,
+                        QWidget* parent) {
+  auto* table = new QTableWidget(0, headings.size(), parent);
+  table->setObjectName(name);
+  table->setHorizontalHeaderLabels(headings);
+  for (int c = 0; c < tips.size() && c < headings.size(); ++c)
+    table->horizontalHeaderItem(c)->setToolTip(tips[c]);
+  table->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  table->horizontalHeader()->setStretchLastSection(true);
+  table->setSelectionBehavior(QAbstractItemView::SelectRows);
+  return table;
+}
 const QColor kErrorBackground("#ffcdd2");
 const QColor kPastDue("#c62828");
 const QColor kDueSoon("#b26a00");
@@ -394,11 +419,7 @@ QLineEdit* SettingsPage::addLineField(QWidget* parent, const QString& name, cons
   grid->addWidget(caption, row, 0);
   grid->addWidget(edit, row, 1);
   grid->addWidget(new QLabel(unit, parent), row, 2);
-  auto* error = new QLabel(parent);
-  error->setObjectName(name + "Error");
-  error->setWordWrap(true);
-  error->setStyleSheet(kErrorStyle);
-  error->hide();
+  QLabel* error = errorLabel(name + "Error", parent);
   grid->addWidget(error, row + 1, 1, 1, 2);
   fields_[name] = {edit, error, tab};
   connect(edit, &QLineEdit::textChanged, this, &SettingsPage::validate);
@@ -419,11 +440,7 @@ QComboBox* SettingsPage::addChoiceField(QWidget* parent, const QString& name, co
   caption->setToolTip(tip);
   grid->addWidget(caption, row, 0);
   grid->addWidget(combo, row, 1);
-  auto* error = new QLabel(parent);
-  error->setObjectName(name + "Error");
-  error->setWordWrap(true);
-  error->setStyleSheet(kErrorStyle);
-  error->hide();
+  QLabel* error = errorLabel(name + "Error", parent);
   grid->addWidget(error, row + 1, 1, 1, 2);
   fields_[name] = {combo, error, tab};
   connect(combo, qOverload<int>(&QComboBox::currentIndexChanged), this, &SettingsPage::validate);
@@ -496,10 +513,6 @@ QWidget* SettingsPage::buildFireTab() {
 QWidget* SettingsPage::buildChannelsTab() {
   auto* page = new QWidget(this);
   auto* layout = new QVBoxLayout(page);
-  channels_ = new QTableWidget(0, 7, page);
-  channels_->setObjectName("channels");
-  channels_->setHorizontalHeaderLabels(
-      {"Name", "Role", "Channel", "Range", "Aref", "Sensor", "Threshold (V)"});
   const QStringList tips = {
       "The channel's name, e.g. P1 (name)",
       "What the input is wired to (role)",
@@ -510,59 +523,56 @@ QWidget* SettingsPage::buildChannelsTab() {
       "spares (sensor)",
       "Fire loop-back only: above this voltage the line is seen active; empty: 1 V "
       "(threshold_V)"};
-  for (int c = 0; c < tips.size(); ++c)
-    channels_->horizontalHeaderItem(c)->setToolTip(tips[c]);
-  channels_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
-  channels_->horizontalHeader()->setStretchLastSection(true);
-  channels_->setSelectionBehavior(QAbstractItemView::SelectRows);
+  channels_ =
+      listTable("channels", {"Name", "Role", "Channel", "Range", "Aref", "Sensor", "Threshold (V)"},
+                tips, page);
   connect(channels_, &QTableWidget::itemChanged, this, &SettingsPage::validate);
   layout->addWidget(channels_, 1);
 
-  channelsError_ = new QLabel(page);
-  channelsError_->setObjectName("channelsError");
-  channelsError_->setWordWrap(true);
-  channelsError_->setStyleSheet(kErrorStyle);
-  channelsError_->hide();
+  channelsError_ = errorLabel("channelsError", page);
   layout->addWidget(channelsError_);
 
-  auto* buttons = new QHBoxLayout;
-  auto* add = new QPushButton("Add channel", page);
-  add->setObjectName("addChannel");
-  auto* remove = new QPushButton("Remove channel", page);
-  remove->setObjectName("removeChannel");
-  remove->setToolTip("Remove the selected channel");
-  buttons->addWidget(add);
-  buttons->addWidget(remove);
-  buttons->addStretch(1);
-  layout->addLayout(buttons);
-  connect(add, &QPushButton::clicked, this, [this] {
-    channelRows_.push_back(Json::object());
+  layout->addLayout(listButtons(page, "Channel", channels_, &channelRows_, [this] {
     filling_ = true;
     addChannelRow(Json{{"role", "spare"}});
     refreshSensorChoices();
     filling_ = false;
     channels_->setCurrentCell(channels_->rowCount() - 1, kChName);
+  }));
+  return page;
+}
+
+QHBoxLayout* SettingsPage::listButtons(QWidget* page, const QString& noun, QTableWidget* table,
+                                       std::vector<Json>* keptRows,
+                                       const std::function<void()>& addRow) {
+  auto* buttons = new QHBoxLayout;
+  auto* add = new QPushButton("Add " + noun.toLower(), page);
+  add->setObjectName("add" + noun);
+  auto* remove = new QPushButton("Remove " + noun.toLower(), page);
+  remove->setObjectName("remove" + noun);
+  remove->setToolTip("Remove the selected " + noun.toLower());
+  buttons->addWidget(add);
+  buttons->addWidget(remove);
+  buttons->addStretch(1);
+  connect(add, &QPushButton::clicked, this, [this, keptRows, addRow] {
+    keptRows->push_back(Json::object());
+    addRow();
     validate();
   });
-  connect(remove, &QPushButton::clicked, this, [this] {
-    const int row = channels_->currentRow();
+  connect(remove, &QPushButton::clicked, this, [this, table, keptRows] {
+    const int row = table->currentRow();
     if (row < 0)
       return;
-    channels_->removeRow(row);
-    channelRows_.erase(channelRows_.begin() + row);
+    table->removeRow(row);
+    keptRows->erase(keptRows->begin() + row);
     validate();
   });
-  return page;
+  return buttons;
 }
 
 QWidget* SettingsPage::buildSensorsTab() {
   auto* page = new QWidget(this);
   auto* layout = new QVBoxLayout(page);
-  sensors_ = new QTableWidget(0, 10, page);
-  sensors_->setObjectName("sensors");
-  sensors_->setHorizontalHeaderLabels({"Serial", "Model", "Quantity", "Sensitivity", "Unit",
-                                       "Offset (V)", "Invert", "Calibrated", "Calibration due",
-                                       "Calibration status"});
   const QStringList tips = {
       "The serial number on the sensor and its calibration sheet (serial)",
       "Make and model, in words (model)",
@@ -575,36 +585,20 @@ QWidget* SettingsPage::buildSensorsTab() {
       "Date the next calibration is due, YYYY-MM-DD; past it the checklist fails "
       "(calibration_due)",
       "Past due (red) or due within limits.calibration_warning_days (amber)"};
-  for (int c = 0; c < tips.size(); ++c)
-    sensors_->horizontalHeaderItem(c)->setToolTip(tips[c]);
-  sensors_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  sensors_ = listTable("sensors",
+                       {"Serial", "Model", "Quantity", "Sensitivity", "Unit", "Offset (V)",
+                        "Invert", "Calibrated", "Calibration due", "Calibration status"},
+                       tips, page);
   // The model is free text: a fixed width leaves room for the calibration status at 1366 px.
   sensors_->horizontalHeader()->setSectionResizeMode(kSeModel, QHeaderView::Interactive);
   sensors_->setColumnWidth(kSeModel, 160);
-  sensors_->horizontalHeader()->setStretchLastSection(true);
-  sensors_->setSelectionBehavior(QAbstractItemView::SelectRows);
   connect(sensors_, &QTableWidget::itemChanged, this, &SettingsPage::validate);
   layout->addWidget(sensors_, 1);
 
-  sensorsError_ = new QLabel(page);
-  sensorsError_->setObjectName("sensorsError");
-  sensorsError_->setWordWrap(true);
-  sensorsError_->setStyleSheet(kErrorStyle);
-  sensorsError_->hide();
+  sensorsError_ = errorLabel("sensorsError", page);
   layout->addWidget(sensorsError_);
 
-  auto* buttons = new QHBoxLayout;
-  auto* add = new QPushButton("Add sensor", page);
-  add->setObjectName("addSensor");
-  auto* remove = new QPushButton("Remove sensor", page);
-  remove->setObjectName("removeSensor");
-  remove->setToolTip("Remove the selected sensor");
-  buttons->addWidget(add);
-  buttons->addWidget(remove);
-  buttons->addStretch(1);
-  layout->addLayout(buttons);
-  connect(add, &QPushButton::clicked, this, [this] {
-    sensorRows_.push_back(Json::object());
+  layout->addLayout(listButtons(page, "Sensor", sensors_, &sensorRows_, [this] {
     const QDate today = QDate::currentDate();
     filling_ = true;
     addSensorRow(Json{{"quantity", "pressure"},
@@ -613,16 +607,7 @@ QWidget* SettingsPage::buildSensorsTab() {
                       {"calibration_due", today.addYears(1).toString(Qt::ISODate).toStdString()}});
     filling_ = false;
     sensors_->setCurrentCell(sensors_->rowCount() - 1, kSeSerial);
-    validate();
-  });
-  connect(remove, &QPushButton::clicked, this, [this] {
-    const int row = sensors_->currentRow();
-    if (row < 0)
-      return;
-    sensors_->removeRow(row);
-    sensorRows_.erase(sensorRows_.begin() + row);
-    validate();
-  });
+  }));
   return page;
 }
 
@@ -658,11 +643,7 @@ QWidget* SettingsPage::buildLimitsTab() {
   connect(limits_, &QTableWidget::itemChanged, this, &SettingsPage::validate);
   layout->addWidget(limits_, 1);
 
-  limitsError_ = new QLabel(page);
-  limitsError_->setObjectName("limitsError");
-  limitsError_->setWordWrap(true);
-  limitsError_->setStyleSheet(kErrorStyle);
-  limitsError_->hide();
+  limitsError_ = errorLabel("limitsError", page);
   layout->addWidget(limitsError_);
   connect(&DisplayUnits::instance(), &DisplayUnits::changed, this,
           &SettingsPage::updateLimitsShown);

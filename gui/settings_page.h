@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 class QComboBox;
+class QHBoxLayout;
 class QLabel;
 class QLineEdit;
 class QPlainTextEdit;
@@ -111,6 +112,11 @@ class SettingsPage : public QWidget {
   QWidget* buildGeneralTab();
   QWidget* buildChannelsTab();
   QWidget* buildSensorsTab();
+  /// "Add <noun>" (a new entry: an empty kept row, then `addRow` fills the table's row) and
+  /// "Remove <noun>" (the selected row and its kept JSON) under a list table.
+  QHBoxLayout* listButtons(QWidget* page, const QString& noun, QTableWidget* table,
+                           std::vector<nlohmann::ordered_json>* keptRows,
+                           const std::function<void()>& addRow);
   QWidget* buildFireTab();
   QWidget* buildLimitsTab();
   QWidget* buildOtherTab();
