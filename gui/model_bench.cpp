@@ -406,13 +406,15 @@ ModelBench::ModelBench(const std::string& casePath, QWidget* parent) : QWidget(p
   modelLayout->addWidget(plots, 1);
   modelLayout->addLayout(sweepRow);
 
-  auto* pages = new QTabWidget;
-  pages->addTab(modelPage, tr("Run and sweep"));
-  pages->addTab(makeFitPage(), tr("Fit to runs"));
+  pages_ = new QTabWidget;
+  pages_->setObjectName("benchPages");
+  pages_->addTab(modelPage, tr("Run and sweep"));
+  fitPage_ = makeFitPage();
+  pages_->addTab(fitPage_, tr("Fit to runs"));
 
   auto* splitter = new QSplitter;
   splitter->addWidget(left);
-  splitter->addWidget(pages);
+  splitter->addWidget(pages_);
   splitter->setStretchFactor(1, 2);
 
   auto* layout = new QVBoxLayout(this);
@@ -488,7 +490,11 @@ QWidget* ModelBench::makeFitPage() {
   results->addWidget(fitTable_);
   results->addWidget(fitPlot_);
   results->addWidget(fitProgress_);
-  results->setStretchFactor(1, 2);
+  // The plot gets the height; the iteration log a few lines (it scrolls).
+  results->setStretchFactor(0, 2);
+  results->setStretchFactor(1, 4);
+  results->setStretchFactor(2, 1);
+  results->setSizes({200, 320, 90});
 
   auto* page = new QWidget;
   auto* layout = new QVBoxLayout(page);
@@ -513,6 +519,8 @@ void ModelBench::setFitRuns(const std::string& databasePath,
   for (const std::int64_t id : runs)
     ids << QString::number(id);
   fitRuns_->setText(ids.join(", "));
+  if (!runs.empty())
+    pages_->setCurrentWidget(fitPage_);  // runs were chosen to be fitted: show the fit
 }
 
 void ModelBench::showMessage(const QString& text, bool error) {

@@ -22,6 +22,7 @@ class QPlainTextEdit;
 class QProgressBar;
 class QPushButton;
 class QSpinBox;
+class QTabWidget;
 class QTableWidget;
 class QwtPlot;
 class QwtPlotBarChart;
@@ -46,7 +47,7 @@ class Plot;
 /// `summary`; the fit: `fitDatabase`, `fitRuns` (QLineEdit, "3, 4, 5"), `fitParam_<name>`
 /// (QCheckBox, name as fitParametersFrom accepts: xi, theta, a0, cd, leak, x0), `fit`,
 /// `fitCancel`, `fitApply`, `fitProgress` (QPlainTextEdit, one line per iteration),
-/// `fitMessage`, `fitTable`, `fitPlot`.
+/// `fitMessage`, `fitTable`, `fitPlot`; the tab widget `benchPages` (run and sweep, fit).
 ///
 /// Numbers are shown in DisplayUnits (pressures gauge) and redrawn when they change; swept
 /// values and fitted parameters stay in SI with the case key's unit, as the case file has them.
@@ -109,6 +110,8 @@ class ModelBench : public QWidget {
 
   QLineEdit* fitDatabase_ = nullptr;
   QLineEdit* fitRuns_ = nullptr;
+  QTabWidget* pages_ = nullptr;  ///< "Run and sweep", "Fit to runs"
+  QWidget* fitPage_ = nullptr;
   std::map<std::string, QCheckBox*> fitParams_;  ///< by short name
   QPushButton* fit_ = nullptr;
   QPushButton* fitCancel_ = nullptr;

@@ -7,11 +7,13 @@
 #include <QLineEdit>
 #include <QPushButton>
 #include <QTabWidget>
+#include <QTableWidget>
 #include <QTimer>
 
 #include "gui/main_window.h"
 #include "gui/model_bench.h"
 #include "gui/runs_browser.h"
+#include "gui/settings_page.h"
 #include "gui/shot_screen.h"
 #include "gui/tank_page.h"
 
@@ -112,23 +114,42 @@ void ScreenshotTour::step() {
       stage_ = 5;
       break;
     }
-    case 5:
+    case 5:  // the series fitted in the model bench
       if (!save("runs-overlay.png"))
         return;
-      window_.tabs()->setCurrentWidget(window_.modelBench());
-      if (auto* run = window_.modelBench()->findChild<QPushButton*>("run"))
-        run->click();
+      window_.runsBrowser()->findChild<QPushButton*>("fit")->click();
+      window_.modelBench()->findChild<QPushButton*>("fit")->click();
       stage_ = 6;
       break;
-    case 6:
+    case 6: {
+      const auto* fitted = window_.modelBench()->findChild<QTableWidget*>("fitTable");
+      if (fitted == nullptr || fitted->rowCount() == 0) {
+        if (++waited_ > kMaxWaits)
+          fail("the model bench never showed the fit");
+        break;
+      }
+      if (!save("model-fit.png"))
+        return;
+      window_.modelBench()->findChild<QTabWidget*>("benchPages")->setCurrentIndex(0);
+      window_.modelBench()->findChild<QPushButton*>("run")->click();
+      stage_ = 7;
+      break;
+    }
+    case 7:
       if (!save("model-bench.png"))
         return;
       window_.tabs()->setCurrentWidget(window_.tankPage());
       window_.tankPage()->analyseFile(tankCurve_);
-      stage_ = 7;
+      stage_ = 8;
       break;
-    case 7:
+    case 8:
       if (!save("tank-test.png"))
+        return;
+      window_.tabs()->setCurrentWidget(window_.settingsPage());
+      stage_ = 9;
+      break;
+    case 9:
+      if (!save("settings.png"))
         return;
       QApplication::exit(0);
       return;

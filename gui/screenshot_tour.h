@@ -9,9 +9,9 @@ class MainWindow;
 
 /// Walks the window through its screens and saves each as a PNG (scripts/screenshots, for the
 /// README): the shot screen with its setup, the checklist, the result of a shot; the runs
-/// browser with the runs overlaid; the model bench after a run; the tank test of the shipped
-/// curve. Drives the widgets by their object names, as a user would,
-/// then quits the application with 0 (or 1, saying which step did not happen).
+/// browser with the runs overlaid; the model fitted to them and the bench after a run; the tank
+/// test of the shipped curve; the settings. Drives the widgets by their object names, as a user
+/// would, then quits the application with 0 (or 1, saying which step did not happen).
 class ScreenshotTour : public QObject {
   Q_OBJECT
  public:

@@ -166,6 +166,8 @@ TEST_F(MainWindowTest, FitModelInTheRunsBrowserHandsTheSelectionToTheBench) {
   table->selectAll();
   w->runsBrowser()->findChild<QPushButton*>("fit")->click();
   EXPECT_EQ(w->tabs()->currentWidget(), w->modelBench());
+  EXPECT_EQ(w->modelBench()->findChild<QTabWidget*>("benchPages")->currentIndex(), 1)
+      << "the bench shows its fit page";
   const QString chosen = w->modelBench()->findChild<QLineEdit*>("fitRuns")->text();
   for (const std::int64_t id : ids)
     EXPECT_TRUE(chosen.contains(QString::number(id))) << chosen.toStdString();
