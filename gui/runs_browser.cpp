@@ -452,6 +452,12 @@ void RunsBrowser::buildUi() {
   connect(enter, &QShortcut::activated, this, &RunsBrowser::openSelected);
   auto* del = new QShortcut(QKeySequence::Delete, table_, nullptr, nullptr, Qt::WidgetShortcut);
   connect(del, &QShortcut::activated, this, &RunsBrowser::deleteSelected);
+  // Ctrl+F while the browser is shown (a hidden tab's shortcut does not fire).
+  auto* find = new QShortcut(QKeySequence::Find, this);
+  connect(find, &QShortcut::activated, this, [this] {
+    filterText_->setFocus(Qt::ShortcutFocusReason);
+    filterText_->selectAll();
+  });
 
   // Actions.
   const auto button = [this](const char* name, const QString& text, const QString& tip,

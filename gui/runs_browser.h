@@ -35,7 +35,8 @@ class RunsModel;
 /// (date, operator, bag, target, standoff, pressure, orifice, status, peak velocity, score,
 /// tags) paged from the database so it stays fast at 10 000 runs; open a run; overlay the
 /// selected runs (e.g. a standoff series) with a legend; edit notes and tags (audited); export
-/// CSV or ISO-MME; delete with confirmation.
+/// CSV or ISO-MME; delete with confirmation. Keys: Ctrl+F to the search, Enter opens, Delete
+/// deletes (asking first), Ctrl+A selects all for the overlay.
 ///
 /// Object names for tests and screenshots: `filterText`, `filterStatus`, `runsTable`, `open`,
 /// `overlay`, `exportCsv`, `exportMme`, `delete`, `notes`, `tags`, `saveAnnotations`, plots

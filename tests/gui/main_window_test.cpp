@@ -5,8 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <iostream>
 
 #include <QAbstractItemView>
+#include <QApplication>
+#include <QElapsedTimer>
 #include <QLabel>
 #include <QLineEdit>
 #include <QPlainTextEdit>
@@ -23,7 +26,9 @@
 #include "gui/shot_screen.h"
 #include "hw_sim/sim_backend.h"
 #include "hw_sim/sim_settings.h"
+#include "model/case_file.h"
 #include "model/log.h"
+#include "rig/shot_products.h"
 #include "rig/shot_setup.h"
 #include "tests/db/sample_run.h"
 #include "tests/gui/gui_fixture.h"
@@ -100,6 +105,8 @@ TEST_F(MainWindowTest, TheScreensAreTabsWithShortcuts) {
   ASSERT_TRUE(QTest::qWaitForWindowActive(w.get()));
   QTest::keyClick(w.get(), Qt::Key_2, Qt::ControlModifier);
   EXPECT_EQ(w->tabs()->currentIndex(), 1);
+  QTest::keyClick(w->runsBrowser(), Qt::Key_F, Qt::ControlModifier);  // to the runs' search
+  EXPECT_EQ(QApplication::focusWidget(), w->runsBrowser()->findChild<QLineEdit*>("filterText"));
   QTest::keyClick(w.get(), Qt::Key_4, Qt::ControlModifier);
   EXPECT_EQ(w->tabs()->currentIndex(), 3);
   QTest::keyClick(w.get(), Qt::Key_5, Qt::ControlModifier);
@@ -229,6 +236,59 @@ TEST_F(MainWindowTest, TheDatabaseIsTheGivenOneElseAtsDbElseTheChosenOne) {
     qunsetenv("ATS_DB");
   else
     qputenv("ATS_DB", atsDb);
+}
+
+/// Issue 7: an engineer gets from opening the app to a standoff series overlaid with the model
+/// and exported in under a minute. Measured here as the keys and clicks it takes and the time
+/// the application needs for them (a person's reading and typing comes on top).
+TEST_F(MainWindowTest, MeasureTheEngineersStandoffSeries) {
+  if (qEnvironmentVariableIsEmpty("ATS_MEASURE_ENGINEER_FLOW"))
+    GTEST_SKIP() << "a measurement run by hand: set ATS_MEASURE_ENGINEER_FLOW=1";
+  {
+    db::Database database = db::Database::open(dir_.path());
+    db::RunStore runs(database);
+    const model::Case bagCase = model::loadCase(test::configPath("bag_a_ats.case.json"));
+    for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+      db::RunRecord run = test::simulatedRun(seed);
+      run.header.setup["target"]["standoff_m"] = 0.0254 * static_cast<double>(seed % 6);
+      if (seed <= 3)
+        run.header.tags = {"series-a"};
+      run.id = runs.insertRun(run);
+      rig::storeProducts(runs, run.id, rig::computeProducts(run, bagCase));
+    }
+  }
+  QElapsedTimer timer;
+  timer.start();
+  auto w = window();
+  w->activateWindow();
+  ASSERT_TRUE(QTest::qWaitForWindowActive(w.get()));
+  RunsBrowser* runs = w->runsBrowser();
+  const std::string exported = dir_.path("series.png");
+  runs->askExportPath = [&](const QString&) { return QString::fromStdString(exported); };
+  int actions = 0;
+  const auto key = [&](QWidget* to, Qt::Key k, Qt::KeyboardModifiers m = Qt::NoModifier) {
+    QTest::keyClick(to, k, m);
+    ++actions;
+  };
+  key(w.get(), Qt::Key_2, Qt::ControlModifier);  // the runs browser
+  key(runs, Qt::Key_F, Qt::ControlModifier);     // to the search field
+  ASSERT_EQ(QApplication::focusWidget(), runs->findChild<QLineEdit*>("filterText"))
+      << "Ctrl+F goes to the search field";
+  QTest::keyClicks(QApplication::focusWidget(), "series-a");
+  ++actions;
+  auto* table = runs->findChild<QAbstractItemView*>("runsTable");
+  ASSERT_TRUE(test::waitUntil([&] { return table->model()->rowCount() == 3; }));
+  table->setFocus();
+  ++actions;  // a click into the table
+  key(table, Qt::Key_A, Qt::ControlModifier);
+  runs->findChild<QPushButton*>("overlay")->click();
+  ++actions;
+  runs->findChild<QPushButton*>("exportPlot")->click();
+  actions += 2;  // the button, and OK in the file dialog
+  ASSERT_TRUE(std::filesystem::exists(exported)) << runs->message().toStdString();
+  std::cout << "standoff series overlaid with the model and exported: " << actions
+            << " user actions, " << timer.elapsed() << " ms of the application's time "
+            << "(from the window's creation)\n";
 }
 
 TEST_F(MainWindowTest, TheLogPanelShowsWhatTheCoreLoggersSay) {
