@@ -8,11 +8,11 @@
 class QPagedPaintDevice;
 
 /// The printable report of a stored run, painted with QPainter (QtGui only: no widgets, no Qwt),
-/// so that the headless `ats report --format pdf` and the GUI share one renderer. It carries what
-/// the HTML report (rig::writeReport) carries: title, result and problems, setup, checklist, the
-/// plots P1/P2 with the model, acceleration, velocity with the model (vector graphics), metrics
-/// in the lab's units with SI beside them, the ISO 18571 ratings, events, counters (non-zero
-/// anomalies in red) and channels.
+/// so that the headless `ats report --format pdf` and the GUI share one renderer. Its content is
+/// rig::reportContent (rig/report_content.h), the same the HTML report (rig::writeReport)
+/// renders: title, result and problems, setup, checklist, the plots P1/P2 with the model,
+/// acceleration, velocity with the model (vector graphics), metrics in the lab's units with SI
+/// beside them, the ISO 18571 ratings, events, counters (non-zero anomalies in red) and channels.
 ///
 /// Both functions need a QGuiApplication (or QApplication) to exist on the calling thread: fonts
 /// come from the platform's font database. Headless, make one on the `offscreen` platform

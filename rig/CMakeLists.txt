@@ -1,6 +1,7 @@
 add_library(ats_rig
   checklist.cpp
   report.cpp
+  report_content.cpp
   rupture_detector.cpp
   run_channels.cpp
   shot_controller.cpp

@@ -50,10 +50,11 @@ db::PredictionRecord predictionRecordOf(const ShotProducts& products);
 /// Stores what exists of the two (nothing if the analysis failed).
 void storeProducts(db::RunStore& store, std::int64_t run, const ShotProducts& products);
 
-/// The run's report as one self-contained HTML file (inline SVG, no scripts, prints on A4):
-/// setup, checklist, events, counters (non-zero ones highlighted), metrics in lab units with SI,
-/// the ISO 18571 ratings, and the plots P1/P2 with the model, acceleration, velocity with the
-/// model. Written atomically (a temporary file renamed).
+/// The run's report (rig::reportContent, report_content.h) as one self-contained HTML file
+/// (inline SVG, no scripts, prints on A4): result and problems, setup, checklist, the plots
+/// P1/P2 with the model, acceleration, velocity with the model, metrics in lab units with SI,
+/// the ISO 18571 ratings, events, counters (non-zero anomalies highlighted) and channels.
+/// Written atomically (a temporary file renamed).
 void writeReport(const db::RunRecord& run, const ShotProducts& products, const std::string& path);
 
 /// The `ats shot --json` object (CLI.md): run_id, status, sample_rate_Hz, samples_per_channel,
@@ -62,7 +63,7 @@ void writeReport(const db::RunRecord& run, const ShotProducts& products, const s
 /// plus t0_s, fire_scan, counters, problems. Missing products are null.
 nlohmann::json shotJson(const db::RunRecord& run, const ShotProducts& products);
 
-// The report's plot maths (pure; report.cpp), public so that they are tested headless.
+// The report's plot maths (pure; report_content.cpp), public so that they are tested headless.
 
 /// The axis tick step for `span`: the smallest 1, 2 or 5 × 10ⁿ that divides it into at most
 /// `maxIntervals` intervals (1 for a span that is not positive and finite).

@@ -45,8 +45,8 @@ if(ATS_BUILD_TESTS)
   target_link_libraries(db_tests PRIVATE ats_db ats_daq ats_hw_sim ats_rig)
   ats_add_test(analysis cfc_filter signal shot_analysis iso18571 prediction fit)
   target_link_libraries(analysis_tests PRIVATE ats_analysis ats_daq ats_hw_sim)
-  ats_add_test(rig shot_setup checklist shot_products report rupture_detector shot_controller
-               shot_property)
+  ats_add_test(rig shot_setup checklist shot_products report report_content rupture_detector
+               shot_controller shot_property)
   target_link_libraries(rig_tests PRIVATE ats_rig ats_hw_sim)
   ats_add_test(cli cli shot_cli report_pdf_cli)
   target_link_libraries(cli_tests PRIVATE ats_db ats_daq ats_hw_sim ats_rig)

@@ -1,18 +1,25 @@
 // The printable run report (gui/run_report.h), painted into a QPdfWriter offscreen and read back
 // with poppler's pdfinfo and pdftotext: content that cannot fit one page runs onto more pages and
 // none of it is lost; a run whose analysis failed still renders, with its problems listed; the
-// PDF file is A4 with the report's title, and a destination that cannot be written throws.
+// PDF file is A4 with the report's title, and a destination that cannot be written throws. And
+// the PDF and the HTML report (rig::writeReport) carry the same content: every text of
+// rig::reportContent.
 #include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <variant>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <QPdfWriter>
 
 #include "gui/run_report.h"
 #include "model/error.h"
+#include "rig/report_content.h"
 #include "rig/shot_products.h"
 #include "tests/db/sample_run.h"
 #include "tests/gui/gui_fixture.h"
@@ -108,6 +115,97 @@ TEST_F(RunReport, AFailedAnalysisStillRendersWithItsProblems) {
   }
   EXPECT_NE(text.find("— (no analysis)"), std::string::npos) << text;
   EXPECT_NE(text.find("as recorded (unfiltered)"), std::string::npos) << text;
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// What a reader of an HTML page sees: the tags dropped, the entities rig::writeReport writes
+/// decoded (&amp; last), white space as words().
+std::string htmlText(const std::string& html) {
+  std::string text;
+  bool inTag = false;
+  for (const char c : html) {
+    if (c == '<' || c == '>')
+      text += ' ';
+    else if (!inTag)
+      text += c;
+    inTag = c == '<' || (inTag && c != '>');
+  }
+  for (const auto& [entity, character] : {std::pair<std::string, std::string>{"&lt;", "<"},
+                                          {"&gt;", ">"},
+                                          {"&quot;", "\""},
+                                          {"&#39;", "'"},
+                                          {"&amp;", "&"}}) {
+    for (auto at = text.find(entity); at != std::string::npos;
+         at = text.find(entity, at + character.size()))
+      text.replace(at, entity.size(), character);
+  }
+  return words(text);
+}
+
+/// Every text of the report that a reader must find in either rendering: the title lines, the
+/// headings, the paragraphs, the problems, every table heading and cell, every figure's caption,
+/// axis labels and series names. Not the footnote: it names the time it was written, which
+/// differs between two renderings.
+std::vector<std::string> contentTexts(const rig::ReportDocument& doc) {
+  std::vector<std::string> texts = doc.subtitle;
+  texts.push_back(doc.title);
+  const auto add = [&](const std::string& text) {
+    if (!text.empty())
+      texts.push_back(words(text));
+  };
+  for (const rig::ReportBlock& block : doc.blocks) {
+    if (const auto* h = std::get_if<rig::ReportHeading>(&block)) {
+      add(h->text);
+    } else if (const auto* p = std::get_if<rig::ReportParagraph>(&block)) {
+      if (!p->footnote)
+        add(p->text);
+    } else if (const auto* problems = std::get_if<rig::ReportProblems>(&block)) {
+      add(problems->title);
+      for (const auto& item : problems->items)
+        add(item);
+    } else if (const auto* t = std::get_if<rig::ReportTable>(&block)) {
+      for (const auto& heading : t->header)
+        add(heading);
+      for (const auto& row : t->rows)
+        for (const auto& cell : row.cells)
+          add(cell.text);
+    } else if (const auto* f = std::get_if<rig::ReportFigure>(&block)) {
+      add(f->title);
+      add(f->xLabel);
+      add(f->yLabel);
+      for (const auto& series : f->series)
+        add(series.name);
+    }
+  }
+  return texts;
+}
+
+TEST_F(RunReport, ThePdfAndTheHtmlReportCarryTheSameContent) {
+  db::RunRecord run = shotRun();
+  run.header.notes = "standoff series, shot 1";
+  run.header.tags = {"series-A", "nominal"};
+  run.events = {{"2026-12-12T09:41:07.123Z", -1, "state", "ARMED"},
+                {"2026-12-12T09:41:08.000Z", *run.fireScan, "fire", "fire line active"}};
+  const rig::ReportDocument doc = rig::reportContent(run, shotProducts());
+  const std::vector<std::string> texts = contentTexts(doc);
+  ASSERT_GT(texts.size(), 150u) << "a report of every section";
+
+  const std::string htmlPath = dir_.path("run.html");
+  rig::writeReport(run, shotProducts(), htmlPath);
+  const std::string html = htmlText(readFile(htmlPath));
+  const std::string pdfPath = dir_.path("run.pdf");
+  writeRunReportPdf(run, shotProducts(), pdfPath);
+  const std::string pdf = pdfText(pdfPath);
+  for (const std::string& text : texts) {
+    EXPECT_NE(html.find(text), std::string::npos) << "not in the HTML report: " << text;
+    EXPECT_NE(pdf.find(text), std::string::npos) << "not in the PDF report: " << text;
+  }
 }
 
 TEST_F(RunReport, ThePdfFileIsA4WithTheReportTitle) {
