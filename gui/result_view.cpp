@@ -22,6 +22,7 @@
 #include "gui/display_units.h"
 #include "gui/plot.h"
 #include "gui/run_report.h"
+#include "rig/report_content.h"
 #include "rig/shot_products.h"
 
 namespace ats::gui {
@@ -165,18 +166,13 @@ QString millisecondsText(double s) {
   return QString("%1 ms").arg(s * 1000, 0, 'f', 1);
 }
 
-bool isAnomalyCounter(const std::string& name) {
-  return name == "overruns" || name == "read_errors" || name == "live_view_dropped" ||
-         name == "chunks_not_journaled" || name.rfind("saturated.", 0) == 0;
-}
-
 QStringList fillCountersTable(QTableWidget& table,
                               const std::map<std::string, std::int64_t>& counters) {
   table.setRowCount(0);
   QStringList anomalies;
   for (const auto& [name, value] : counters) {
     addRow(table, {qs(name), QString::number(value)});
-    if (isAnomalyCounter(name) && value != 0) {
+    if (rig::isAnomalyCounter(name) && value != 0) {
       anomalies << QString("%1 = %2").arg(qs(name)).arg(value);
       for (int c = 0; c < table.columnCount(); ++c) {
         QTableWidgetItem* item = table.item(table.rowCount() - 1, c);

@@ -86,11 +86,8 @@ class ResultView : public QWidget {
   bool live_ = false;
 };
 
-/// Whether a run counter counts an anomaly (overruns, read errors, saturated samples, chunks
-/// not journaled, live-view drops): shown highlighted when non-zero. Counts of normal work
-/// (scans, reads, partial reads, chunks journaled) are not.
-bool isAnomalyCounter(const std::string& name);
-/// Fills `table` (counter, value) with `counters`, highlighting the non-zero anomalies; returns
+/// Fills `table` (counter, value) with `counters`, highlighting the non-zero anomalies
+/// (rig::isAnomalyCounter, as the report does); returns
 /// their names.
 QStringList fillCountersTable(QTableWidget& table,
                               const std::map<std::string, std::int64_t>& counters);

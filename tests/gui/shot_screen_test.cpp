@@ -531,10 +531,6 @@ TEST(ShotScreenCounters, OnlyNonZeroAnomaliesAreHighlighted) {
     const bool red = table.item(r, 0)->background().color() == QColor(0xc6, 0x28, 0x28);
     EXPECT_EQ(red, name == "saturated.P2" || name == "chunks_not_journaled") << name.toStdString();
   }
-  EXPECT_TRUE(isAnomalyCounter("saturated.ACC"));
-  EXPECT_TRUE(isAnomalyCounter("live_view_dropped"));
-  EXPECT_FALSE(isAnomalyCounter("reads"));
-  EXPECT_FALSE(isAnomalyCounter("chunks_journaled"));
 }
 
 }  // namespace
