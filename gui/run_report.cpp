@@ -5,6 +5,7 @@
 #include "gui/run_report.h"
 
 #include <algorithm>
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
@@ -135,18 +136,19 @@ class PageLayout {
     double h = 2 * pad;
     for (const auto& l : lines)
       h += l.height();
-    ensureRoom(h);
-    painter_.setPen(QPen(kRed, pt(1.5)));
-    painter_.setBrush(QColor(0xfd, 0xec, 0xea));
-    painter_.drawRect(QRectF(0, y_, width_, h));
-    painter_.setBrush(Qt::NoBrush);
-    painter_.setPen(Qt::black);
-    double y = y_ + pad;
-    for (const auto& l : lines) {
-      l.draw(painter_, {pad, y});
-      y += l.height();
-    }
-    y_ += h + pt(4);
+    placeWhole(h, pad, font(9), [&](double top) {
+      painter_.setPen(QPen(kRed, pt(1.5)));
+      painter_.setBrush(QColor(0xfd, 0xec, 0xea));
+      painter_.drawRect(QRectF(0, top, width_, h));
+      painter_.setBrush(Qt::NoBrush);
+      painter_.setPen(Qt::black);
+      double y = top + pad;
+      for (const auto& l : lines) {
+        l.draw(painter_, {pad, y});
+        y += l.height();
+      }
+    });
+    y_ += pt(4);
   }
 
   void place(const rig::ReportTable& t);
@@ -162,8 +164,7 @@ class PageLayout {
     y_ = 0;
     drawFooter();
   }
-  /// Starts a new page unless `height` fits below the cursor (or the page is still empty: what
-  /// is taller than a page is drawn from the top and cut, never pushed on forever).
+  /// Starts a new page unless `height` fits below the cursor (or the page is still empty).
   void ensureRoom(double height) {
     if (y_ > 0 && y_ + height > bottom_)
       newPage();
@@ -176,10 +177,48 @@ class PageLayout {
   }
   void placeText(const std::string& s, const QFont& f, const QColor& colour, double spaceAfter) {
     const WrappedText text(s, f, width_, &device_);
-    ensureRoom(text.height());
     painter_.setPen(colour);
-    text.draw(painter_, {0, y_});
-    y_ += text.height() + spaceAfter;
+    placeWhole(text.height(), 0, f, [&](double top) { text.draw(painter_, {0, top}); });
+    y_ += spaceAfter;
+  }
+  /// What is `height` tall at the cursor: on the next page if it does not fit here but fits a
+  /// page; taller than a page, page after page (placeSliced).
+  void placeWhole(double height, double firstLine, const QFont& f,
+                  const std::function<void(double)>& draw) {
+    if (height <= bottom_)
+      ensureRoom(height);
+    placeSliced(height, firstLine, lineHeight(f), draw, [] {});
+  }
+  double lineHeight(const QFont& f) const { return QFontMetricsF(f, &device_).height(); }
+  /// Draws what is `height` tall from the cursor on, in slices page after page: each slice
+  /// clipped to the room left and the drawing shifted up by what the pages before showed, cut
+  /// between text lines (`lineHeight` apart, the first `firstLine` below the top), so that
+  /// nothing is lost. `draw(top)` paints it all with its top at `top`; `again` repeats what a
+  /// new page starts with (a table's headings).
+  void placeSliced(double height, double firstLine, double lineHeight,
+                   const std::function<void(double)>& draw, const std::function<void()>& again) {
+    double shown = 0;
+    while (true) {
+      const double room = bottom_ - y_;
+      double cut = shown + room;
+      if (cut < height) {
+        const double lines = std::floor((cut - firstLine) / lineHeight);
+        if (firstLine + lines * lineHeight > shown)
+          cut = firstLine + lines * lineHeight;
+      }
+      const double slice = std::min(cut, height) - shown;
+      const double top = y_;
+      painter_.save();
+      painter_.setClipRect(QRectF(0, top, width_, slice));
+      draw(top - shown);
+      painter_.restore();
+      y_ = top + slice;
+      shown += slice;
+      if (shown >= height)
+        return;
+      newPage();
+      again();
+    }
   }
 
   std::vector<double> columnWidths(const rig::ReportTable& t, const QFont& body,
@@ -309,8 +348,26 @@ void PageLayout::place(const rig::ReportTable& t) {
     ensureRoom(headingRow.height + pt(24));
     drawRow(headingRow, headings, widths);
   }
+  const double fullPage = bottom_ - (t.header.empty() ? 0 : headingRow.height);
   for (const auto& r : t.rows) {
     const LaidOutRow laid = layoutRow(r, widths, false);
+    if (laid.height > fullPage) {  // e.g. a very long note: in slices, under the headings
+      const int before = pages_;
+      ensureRoom(pt(24));
+      if (pages_ != before && !t.header.empty())
+        drawRow(headingRow, headings, widths);
+      placeSliced(
+          laid.height, pt(kCellPadPt), lineHeight(font(8)),
+          [&](double top) {
+            y_ = top;
+            drawRow(laid, r, widths);
+          },
+          [&] {
+            if (!t.header.empty())
+              drawRow(headingRow, headings, widths);
+          });
+      continue;
+    }
     const int before = pages_;
     ensureRoom(laid.height);
     if (pages_ != before && !t.header.empty())

@@ -190,6 +190,7 @@ h1{font-size:16pt;margin:0 0 1mm}
 h2{font-size:12pt;margin:6mm 0 2mm;border-bottom:1px solid #999;page-break-after:avoid}
 p.meta{margin:0;color:#333}
 table{border-collapse:collapse;width:100%;margin:1mm 0 3mm}
+td,th,p,li{overflow-wrap:anywhere}
 th,td{border:1px solid #bbb;padding:1px 4px;text-align:left;vertical-align:top}
 th{background:#eee}
 td.num{text-align:right;font-variant-numeric:tabular-nums}

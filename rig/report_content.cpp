@@ -638,10 +638,14 @@ std::vector<std::size_t> plotDecimation(const std::vector<double>& values, std::
 }
 
 ReportAxis reportAxis(double lo, double hi, int maxIntervals, bool roundOut) {
-  if (!(hi > lo)) {
-    const double half = std::isfinite(lo) && lo != 0 ? std::fabs(lo) * 0.5 : 1.0;
-    lo = (std::isfinite(lo) ? lo : 0) - half;
+  if (!(hi > lo) && std::isfinite(lo)) {  // one value: ± half of it around it
+    const double half = lo != 0 ? std::fabs(lo) * 0.5 : 1.0;
+    lo -= half;
     hi = lo + 2 * half;
+  }
+  if (!std::isfinite(hi - lo) || !(hi > lo)) {  // no usable range (NaN, ±inf, overflow)
+    lo = -1;
+    hi = 1;
   }
   ReportAxis a;
   a.step = niceTickStep(hi - lo, maxIntervals);

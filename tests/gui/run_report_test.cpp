@@ -91,6 +91,25 @@ TEST_F(RunReport, ManyEventsRunOntoMorePagesAndNoneIsLost) {
   EXPECT_NE(text.find("overruns 2"), std::string::npos) << text.substr(text.size() - 2000);
 }
 
+TEST_F(RunReport, ANoteTallerThanAPageContinuesOnTheNextPages) {
+  const std::string shortPath = dir_.path("short.pdf");
+  const int usual = paintPdf(shotRun(), shotProducts(), shortPath);
+  db::RunRecord noted = shotRun();
+  std::string note;
+  for (int i = 1; i <= 3000; ++i)  // about 20 000 characters: more than two pages of one cell
+    note += "word" + std::to_string(i) + " ";
+  noted.header.setup["notes"] = note;
+  noted.header.notes = note;
+  const std::string path = dir_.path("noted.pdf");
+  const int pages = paintPdf(noted, shotProducts(), path);
+  EXPECT_EQ(pdfInfo(path, "Pages:"), std::to_string(pages));
+  // Drawn from the top of one page and cut, it would need no page more than a short note.
+  EXPECT_GE(pages, usual + 2);
+  const std::string text = pdfText(path);
+  EXPECT_NE(text.find("word3000"), std::string::npos);
+  EXPECT_NE(text.find("overruns 2"), std::string::npos) << "the report goes on after the note";
+}
+
 TEST_F(RunReport, AFailedAnalysisStillRendersWithItsProblems) {
   // The synthetic shot of the db tests without its bag pressure channel: no P2, no T0, no
   // analysis (T0 is where P2 rises).

@@ -3,6 +3,7 @@
 // anomaly counters, the three figures of an analysed shot (the model dashed), and the figure
 // geometry the renderers share: 1-2-5 axes rounded out to ticks and the legend's corner.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <variant>
@@ -156,6 +157,15 @@ TEST(ReportFigureGeometry, AxesTakeOneTwoFiveStepsRoundedOutToTicks) {
   const ReportAxis flat = reportAxis(3, 3, 6, true);  // a constant: widened about its value
   EXPECT_LT(flat.lo, 3);
   EXPECT_GT(flat.hi, 3);
+
+  // No usable range (values near the largest double overflow the padding; NaN): a unit axis,
+  // a few ticks, never a loop over 1e308 / step.
+  for (const auto& [lo, hi] : std::vector<std::pair<double, double>>{
+           {-1.7e308, 1.7e308}, {std::nan(""), 1.0}, {0.0, INFINITY}}) {
+    const ReportAxis odd = reportAxis(lo, hi, 6, true);
+    EXPECT_TRUE(std::isfinite(odd.lo) && std::isfinite(odd.hi)) << lo << " " << hi;
+    EXPECT_LE(odd.ticks.size(), 12u) << lo << " " << hi;
+  }
 }
 
 TEST(ReportFigureGeometry, TheLegendTakesTheCornerThatHidesNoPoint) {
