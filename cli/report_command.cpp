@@ -4,6 +4,7 @@
 // renderer, on Qt's offscreen platform).
 #include <algorithm>
 #include <cctype>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -69,10 +70,29 @@ ReportFormat reportFormat(const ReportOptions& o) {
   return chosen == "pdf" ? ReportFormat::Pdf : ReportFormat::Html;
 }
 
-/// Qt's own notes while rendering (e.g. "XDG_RUNTIME_DIR not set") go to the log at debug
-/// level, not to the script's stderr; a rendering that fails throws from writeRunReportPdf.
-void qtToLog(QtMsgType, const QMessageLogContext&, const QString& message) {
-  log::get("report")->debug("Qt: {}", message.toStdString());
+/// Qt's messages while rendering go to the log: its notes (e.g. "XDG_RUNTIME_DIR not set") at
+/// debug level, not to the script's stderr; its warnings as warnings. A fatal one (the offscreen
+/// platform plugin cannot be loaded) would abort the process: it ends it as a failure that says
+/// what to do.
+void qtToLog(QtMsgType type, const QMessageLogContext&, const QString& message) {
+  const std::string text = message.toStdString();
+  switch (type) {
+    case QtDebugMsg:
+    case QtInfoMsg:
+      log::get("report")->debug("Qt: {}", text);
+      return;
+    case QtWarningMsg:
+      log::get("report")->warn("Qt: {}", text);
+      return;
+    case QtCriticalMsg:
+      log::get("report")->error("Qt: {}", text);
+      return;
+    case QtFatalMsg:
+      std::cerr << "ats: error: cannot render the PDF: " << text
+                << "\nats: what to do: install Qt's offscreen platform plugin (Debian: libqt5gui5),"
+                   " check QT_PLUGIN_PATH, or write the report with --format html\n";
+      std::_Exit(1);
+  }
 }
 
 /// qtToLog for as long as it lives.
@@ -89,10 +109,15 @@ struct QtMessagesToLog {
 void writePdf(const db::RunRecord& run, const rig::ShotProducts& products,
               const std::string& path) {
   const QtMessagesToLog quiet;
-  static char name[] = "ats";
-  static char platformOption[] = "-platform";
-  static char platform[] = "offscreen";
-  static char* argv[] = {name, platformOption, platform, nullptr};
+  if (QGuiApplication::instance() != nullptr) {
+    gui::writeRunReportPdf(run, products, path);
+    return;
+  }
+  // Qt keeps argc and argv for the application's lifetime and takes "-platform X" out of them.
+  char name[] = "ats";
+  char platformOption[] = "-platform";
+  char platform[] = "offscreen";
+  char* argv[] = {name, platformOption, platform, nullptr};
   int argc = 3;
   const QGuiApplication application(argc, argv);
   gui::writeRunReportPdf(run, products, path);
