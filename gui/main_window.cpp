@@ -29,8 +29,7 @@ MainWindow::MainWindow(ShotWorker& worker, const daq::RigFile& rig, const rig::S
   };
   setWindowTitle("ATS Control — " + QString::fromStdString(rig.name));
   // Before the screens are made, so that they start in the units (no conversion at start).
-  DisplayUnits::instance().setSystem(
-      systemFromKey(QSettings().value("display/units").toString()));
+  DisplayUnits::instance().setSystem(systemFromKey(QSettings().value("display/units").toString()));
   tabs_ = new QTabWidget(this);
   tabs_->setObjectName("tabs");
   shot_ = new ShotScreen(worker, rig, setup, tabs_);
@@ -102,6 +101,13 @@ void MainWindow::rememberSettings() {
   });
   connect(settings_, &SettingsPage::databaseChosen, this, [](const QString& path) {
     QSettings().setValue("database/path", path);
+    if (!qEnvironmentVariableIsEmpty("ATS_DB")) {
+      log::get("gui")->warn(
+          "database {} chosen, but $ATS_DB ({}) overrides it: unset ATS_DB "
+          "to use the choice from the next start",
+          path.toStdString(), qEnvironmentVariable("ATS_DB").toStdString());
+      return;
+    }
     log::get("gui")->info("database {} chosen: used from the next start", path.toStdString());
   });
 }

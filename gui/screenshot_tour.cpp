@@ -39,6 +39,16 @@ void ScreenshotTour::start() {
   QTimer::singleShot(kStepMs, this, &ScreenshotTour::step);
 }
 
+bool ScreenshotTour::clickIn(QWidget* screen, const char* button) {
+  auto* target = screen->findChild<QPushButton*>(button);
+  if (target == nullptr) {
+    fail(QString("no button \"%1\" on %2").arg(button, screen->metaObject()->className()));
+    return false;
+  }
+  target->click();
+  return true;
+}
+
 bool ScreenshotTour::save(const QString& name) {
   const QString path = QDir(directory_).filePath(name);
   if (!window_.grab().save(path)) {
@@ -117,8 +127,8 @@ void ScreenshotTour::step() {
     case 5:  // the series fitted in the model bench
       if (!save("runs-overlay.png"))
         return;
-      window_.runsBrowser()->findChild<QPushButton*>("fit")->click();
-      window_.modelBench()->findChild<QPushButton*>("fit")->click();
+      if (!clickIn(window_.runsBrowser(), "fit") || !clickIn(window_.modelBench(), "fit"))
+        return;
       stage_ = 6;
       break;
     case 6: {
@@ -130,8 +140,10 @@ void ScreenshotTour::step() {
       }
       if (!save("model-fit.png"))
         return;
-      window_.modelBench()->findChild<QTabWidget*>("benchPages")->setCurrentIndex(0);
-      window_.modelBench()->findChild<QPushButton*>("run")->click();
+      if (auto* pages = window_.modelBench()->findChild<QTabWidget*>("benchPages"))
+        pages->setCurrentIndex(0);
+      if (!clickIn(window_.modelBench(), "run"))
+        return;
       stage_ = 7;
       break;
     }

@@ -3,6 +3,8 @@
 #include <QObject>
 #include <QString>
 
+class QWidget;
+
 namespace ats::gui {
 
 class MainWindow;
@@ -24,6 +26,8 @@ class ScreenshotTour : public QObject {
  private:
   void step();
   bool save(const QString& name);
+  /// Clicks `button` (an object name) on `screen`; a missing one fails the tour.
+  bool clickIn(QWidget* screen, const char* button);
   void fail(const QString& why);
 
   MainWindow& window_;
