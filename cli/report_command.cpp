@@ -70,19 +70,17 @@ ReportFormat reportFormat(const ReportOptions& o) {
   return chosen == "pdf" ? ReportFormat::Pdf : ReportFormat::Html;
 }
 
-/// Qt's messages while rendering go to the log: its notes (e.g. "XDG_RUNTIME_DIR not set") at
-/// debug level, not to the script's stderr; its warnings as warnings. A fatal one (the offscreen
-/// platform plugin cannot be loaded) would abort the process: it ends it as a failure that says
-/// what to do.
+/// Qt's messages while rendering go to the log: its notes and warnings (e.g. "XDG_RUNTIME_DIR
+/// not set") at debug level, not to the script's stderr; critical ones as errors. A fatal one
+/// (the offscreen platform plugin cannot be loaded) would abort the process: it ends it as a
+/// failure that says what to do.
 void qtToLog(QtMsgType type, const QMessageLogContext&, const QString& message) {
   const std::string text = message.toStdString();
   switch (type) {
     case QtDebugMsg:
     case QtInfoMsg:
+    case QtWarningMsg:  // e.g. "XDG_RUNTIME_DIR not set" on every run as root: notes, not news
       log::get("report")->debug("Qt: {}", text);
-      return;
-    case QtWarningMsg:
-      log::get("report")->warn("Qt: {}", text);
       return;
     case QtCriticalMsg:
       log::get("report")->error("Qt: {}", text);
