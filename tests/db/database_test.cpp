@@ -12,6 +12,7 @@
 #include <fstream>
 
 #include "db/schema.h"
+#include "tests/db/sample_run.h"
 #include "tests/support/log_guard.h"
 
 namespace ats::db {
@@ -111,26 +112,13 @@ TEST_F(DatabaseFile, AFileThatIsNotADatabaseIsRefusedUntouched) {
 TEST_F(DatabaseFile, AFileThatFailsItsCheckOpensReadOnlyAndSaysWhy) {
   {
     Database db = Database::open(path());
-    db.connection().execute("PRAGMA journal_mode = DELETE");  // everything in the main file
     insertAcquiringRun(db.connection(), 0, 0);
-    Transaction t(db.connection());
-    Statement insert(db.connection(),
-                     "INSERT INTO events (run_id, utc, scan, kind, message) VALUES (1, 'u', ?, "
-                     "'k', ?)");
-    for (int i = 0; i < 2000; ++i) {
-      insert.reset();
-      insert.bind(1, std::int64_t{i}).bind(2, std::string(200, 'a' + i % 26)).run();
-    }
-    t.commit();
   }
-  {  // Overwrite the b-tree header of a table page near the end of the file.
-    const auto size = fs::file_size(path());
-    std::fstream f(path(), std::ios::in | std::ios::out | std::ios::binary);
-    f.seekp(static_cast<std::streamoff>(size - 3 * 4096));
-    const std::string garbage(64, '\x5a');
-    f.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
+  {
+    const ats::test::ExpectedWarnings theRunIsMarkedInterrupted;  // by the damaging open
+    test::damageNearTheEnd(path(), 1);
   }
-  test::ExpectedWarnings theCheckFailureIsLogged;
+  ats::test::ExpectedWarnings theCheckFailureIsLogged;
   Database db = Database::open(path());
   EXPECT_TRUE(db.report().fellBackToReadOnly);
   EXPECT_TRUE(db.readOnly());
@@ -187,7 +175,7 @@ TEST_F(DatabaseFile, ARunLeftByADeadWriterBecomesInterrupted) {
         .bind(2, self.startTicks)
         .run();
   }
-  test::ExpectedWarnings theRecoveryIsLogged;
+  ats::test::ExpectedWarnings theRecoveryIsLogged;
   Database db = Database::open(path());
   EXPECT_EQ(db.report().interruptedRuns, 1);
   EXPECT_EQ(db.connection().scalarText("SELECT status FROM runs WHERE writer_pid = " +

@@ -9,10 +9,13 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
+#include "db/database.h"
 #include "db/run_record.h"
+#include "db/sqlite.h"
 
 namespace ats::db::test {
 
@@ -224,5 +227,29 @@ class ScratchDir {
  private:
   std::filesystem::path dir_;
 };
+
+/// Damages the database at `path` so that it fails its quick_check: 2000 events of run `run`
+/// (which must exist) fill the end of the file, then a table page among them is overwritten.
+inline void damageNearTheEnd(const std::string& path, std::int64_t run) {
+  {
+    Database db = Database::open(path);
+    db.connection().execute("PRAGMA journal_mode = DELETE");  // everything in the main file
+    Transaction t(db.connection());
+    Statement insert(db.connection(),
+                     "INSERT INTO events (run_id, utc, scan, kind, message) VALUES (?, 'u', ?, "
+                     "'k', ?)");
+    for (int i = 0; i < 2000; ++i) {
+      insert.reset();
+      insert.bind(1, run).bind(2, std::int64_t{i}).bind(3, std::string(200, 'a' + i % 26)).run();
+    }
+    t.commit();
+  }
+  // Overwrite the b-tree header of a table page near the end of the file.
+  const auto size = std::filesystem::file_size(path);
+  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekp(static_cast<std::streamoff>(size - 3 * 4096));
+  const std::string garbage(64, '\x5a');
+  f.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
+}
 
 }  // namespace ats::db::test

@@ -662,27 +662,7 @@ TEST_F(RunsBrowserTest, TwoThousandRunsArePagedAsTheViewScrolls) {
 }
 
 TEST_F(RunsBrowserTest, ADamagedDatabaseIsBrowsedReadOnlyWithEditsDisabled) {
-  store(shotAt(1, 4.0, 1));
-  {  // Many events at the end of the file, then a damaged page among them.
-    db::Database database = db::Database::open(path());
-    database.connection().execute("PRAGMA journal_mode = DELETE");
-    db::Transaction t(database.connection());
-    db::Statement insert(database.connection(),
-                         "INSERT INTO events (run_id, utc, scan, kind, message) "
-                         "VALUES (1, 'u', ?, 'k', ?)");
-    for (int i = 0; i < 2000; ++i) {
-      insert.reset();
-      insert.bind(1, std::int64_t{i}).bind(2, std::string(200, 'a' + i % 26)).run();
-    }
-    t.commit();
-  }
-  {
-    const auto size = fs::file_size(path());
-    std::fstream f(path(), std::ios::in | std::ios::out | std::ios::binary);
-    f.seekp(static_cast<std::streamoff>(size - 3 * 4096));
-    const std::string garbage(64, '\x5a');
-    f.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
-  }
+  db::test::damageNearTheEnd(path(), store(shotAt(1, 4.0, 1)));
   test::ExpectedWarnings theCheckFailureIsLogged;
   const auto browser = this->browser();
   EXPECT_TRUE(browser->readOnly());
