@@ -549,10 +549,12 @@ TEST(ModelBench, ACancelWhileTheRunsAreLoadedEndsTheFitThere) {
   test::guiApplication();
   const FitRuns& runs = FitRuns::instance();
   ModelBench bench(test::configPath("bag_a_ats.case.json"));
-  // Six runs to load and analyse, then one that does not exist: a cancel seen only once they
-  // are all loaded would end in "run 999 does not exist".
-  std::vector<std::int64_t> ids = runs.ids;
-  ids.insert(ids.end(), runs.ids.begin(), runs.ids.end());
+  // 300 runs to load and analyse (hundreds of milliseconds: the cancel, a click later, lands
+  // well inside them however the threads are scheduled), then one that does not exist: a cancel
+  // seen only once they are all loaded would end in "run 999 does not exist".
+  std::vector<std::int64_t> ids;
+  for (int i = 0; i < 100; ++i)
+    ids.insert(ids.end(), runs.ids.begin(), runs.ids.end());
   ids.push_back(999);
   bench.setFitRuns(runs.path(), ids);
   child<QPushButton>(bench, "fit")->click();
